@@ -1,0 +1,104 @@
+"""Environment construction for training and evaluation, and the seed ranges that keep them apart.
+
+Seeds
+-----
+=========================  ==============================  =================================
+use                        seeds                           where
+=========================  ==============================  =================================
+training envs              ``seed + i``, ``i < n_envs``    ``train.py --seed`` (< 100 000)
+held-out eval in training  ``500 000 + k``                 :data:`HELDOUT_SEED_BASE`
+benchmark suite            ``1 000 000 + k``               :data:`SUITE_SEED_BASE`
+=========================  ==============================  =================================
+
+Every episode of a seeded env is drawn from the env's ``np_random`` stream started by that
+seed, so training (seeds below :data:`MAX_TRAINING_SEED`) never replays a suite episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
+
+HELDOUT_SEED_BASE = 500_000
+SUITE_SEED_BASE = 1_000_000
+MAX_TRAINING_SEED = 100_000
+
+DEFAULT_ENV_ID = "SlopeTraction-v0"
+
+
+def register_envs() -> None:
+    """Import ``slope_env`` so its ids are registered (a no-op for other packages' envs)."""
+    try:
+        import slope_env  # noqa: F401
+    except ImportError:  # pragma: no cover - the package is part of this repo
+        pass
+
+
+def check_training_seed(seed: int, n_envs: int) -> None:
+    """Refuse training seeds that would overlap the held-out or benchmark seeds."""
+    if not 0 <= seed or seed + n_envs > MAX_TRAINING_SEED:
+        raise ValueError(
+            f"training seed {seed} (with {n_envs} envs) must lie in [0, {MAX_TRAINING_SEED}) so "
+            f"that it never overlaps the held-out ({HELDOUT_SEED_BASE}+) or benchmark "
+            f"({SUITE_SEED_BASE}+) seeds"
+        )
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> gym.Env:
+    """``gymnasium.make(env_id, **env_kwargs)`` after registering ``slope_env``."""
+    register_envs()
+    return gym.make(env_id, **(env_kwargs or {}))
+
+
+def make_training_env(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any] | None = None,
+    normalize: bool = False,
+    normalize_kwargs: dict[str, Any] | None = None,
+) -> VecEnv:
+    """The SB3 VecEnv PPO trains on: ``n_envs`` Monitor-wrapped copies, optionally VecNormalize'd.
+
+    Uses SB3's ``DummyVecEnv`` of ``gymnasium.make`` envs: it works for every registered id
+    and its per-copy seeding (``seed + i``) is the one documented above.
+    """
+    register_envs()
+    venv = make_vec_env(
+        env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {}, vec_env_cls=DummyVecEnv
+    )
+    if normalize:
+        venv = VecNormalize(venv, **(normalize_kwargs or {}))
+    return venv
+
+
+def slip_ratio_range(env: gym.Env) -> tuple[float, float]:
+    """The env's operating slip range (``slip_ratio_range`` attribute, else the default)."""
+    base = env.unwrapped
+    for name in ("slip_ratio_range", "slip_range"):
+        if hasattr(base, name):
+            lo, hi = getattr(base, name)
+            return float(lo), float(hi)
+    return 0.05, 0.40
+
+
+def slope_range(env: gym.Env) -> tuple[float, float]:
+    """The paper's slope range [0, π/18] (the policy-map grid, and the acceptance range)."""
+    return 0.0, float(np.pi / 18)
+
+
+def vehicle_weight(env: gym.Env) -> float:
+    """Vehicle weight W in N (the reward is T_D / W)."""
+    base = env.unwrapped
+    for name in ("vehicle_weight", "weight"):
+        if hasattr(base, name):
+            return float(getattr(base, name))
+    model = getattr(getattr(base, "table", None), "model", None)
+    vehicle = getattr(model, "vehicle", None)
+    if vehicle is not None and hasattr(vehicle, "weight"):
+        return float(vehicle.weight)
+    return 5880.0

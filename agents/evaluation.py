@@ -1,0 +1,401 @@
+"""Benchmark any controller against the analytical optimum: rollouts, metrics, statistics.
+
+All statistics are plain numpy:
+
+* :func:`bootstrap_ci` - percentile bootstrap over episodes (10 000 resamples, seeded);
+* :func:`iqm` - interquartile mean (the 25 % trimmed mean of rliable / Agarwal et al. 2021);
+* :func:`stratified_bootstrap_ci` - rliable's stratified bootstrap: runs are resampled with
+  replacement independently within each task (column) of a ``(runs, tasks)`` score matrix.
+
+The normalised score is computed from suite totals,
+``(ΣR_agent − ΣR_untuned) / (ΣR_oracle − ΣR_untuned)``, so an episode where all agents tie
+adds nothing to either side instead of dividing by ~0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from agents.envs import SUITE_SEED_BASE, make_env, slip_ratio_range, slope_range, vehicle_weight
+
+POLICY_MAP_SEED_BASE = 2_000_000
+
+#: per-step ``info`` entries recorded by :func:`run_episodes` (those the env provides)
+INFO_KEYS = (
+    "tractive_effort", "T_D_opt", "regret", "e_opt", "H_opt", "cost", "slope", "slip_ratio",
+    "eccentricity", "hook_height", "front_load", "rear_load",
+)
+
+
+class Agent(Protocol):
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+# ---------------------------------------------------------------------------- rollouts
+@dataclass
+class Episode:
+    """One episode: the observation each action was chosen from, and what followed."""
+
+    seed: int | None
+    observations: np.ndarray  # (T, obs_dim), raw env observations
+    actions: np.ndarray  # (T, act_dim)
+    rewards: np.ndarray  # (T,)
+    info: dict[str, np.ndarray]  # (T,) per key of INFO_KEYS present in the env's info
+    terminated: bool
+    truncated: bool
+    termination_reason: str | None = None
+
+    @property
+    def total_reward(self) -> float:
+        return float(self.rewards.sum())
+
+    @property
+    def length(self) -> int:
+        return int(self.rewards.shape[0])
+
+
+class EnvPool:
+    """Single envs stepped in lock-step, so that one batched ``predict`` serves them all."""
+
+    def __init__(self, env_id: str, size: int, env_kwargs: dict[str, Any] | None = None):
+        self.env_id = env_id
+        self.env_kwargs = dict(env_kwargs or {})
+        self.envs: list[gym.Env] = [make_env(env_id, self.env_kwargs) for _ in range(size)]
+
+    @property
+    def size(self) -> int:
+        return len(self.envs)
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+    def run(
+        self,
+        agent: Agent,
+        seeds: Sequence[int],
+        options: Sequence[dict[str, Any] | None] | None = None,
+        max_steps: int | None = None,
+        deterministic: bool = True,
+    ) -> list[Episode]:
+        """Run one episode per seed (``options[k]`` passed to ``reset``), up to ``max_steps``."""
+        seeds = [int(s) for s in seeds]
+        options = list(options) if options is not None else [None] * len(seeds)
+        if len(options) != len(seeds):
+            raise ValueError("options must have one entry per seed")
+        episodes: list[Episode] = []
+        for start in range(0, len(seeds), self.size):
+            chunk = range(start, min(start + self.size, len(seeds)))
+            episodes.extend(
+                self._run_chunk(agent, [seeds[k] for k in chunk], [options[k] for k in chunk],
+                                max_steps, deterministic)
+            )
+        return episodes
+
+    def _run_chunk(self, agent, seeds, options, max_steps, deterministic) -> list[Episode]:
+        n = len(seeds)
+        envs = self.envs[:n]
+        obs = np.stack([env.reset(seed=s, options=o)[0] for env, s, o in zip(envs, seeds, options,
+                                                                                strict=True)])
+        logs: list[dict[str, list]] = [
+            {"obs": [], "act": [], "rew": [], "info": {}} for _ in range(n)
+        ]
+        done = np.zeros(n, dtype=bool)
+        ends: list[tuple[bool, bool, str | None]] = [(False, False, None)] * n
+        step = 0
+        while not done.all() and (max_steps is None or step < max_steps):
+            active = np.flatnonzero(~done)
+            actions, _ = agent.predict(obs[active], deterministic=deterministic)
+            actions = np.asarray(actions).reshape(len(active), -1)
+            for j, k in enumerate(active):
+                new_obs, reward, terminated, truncated, info = envs[k].step(actions[j])
+                log = logs[k]
+                log["obs"].append(obs[k].copy())
+                log["act"].append(actions[j].copy())
+                log["rew"].append(float(reward))
+                for key in INFO_KEYS:
+                    if key in info:
+                        log["info"].setdefault(key, []).append(float(info[key]))
+                obs[k] = new_obs
+                if terminated or truncated:
+                    done[k] = True
+                    ends[k] = (bool(terminated), bool(truncated), info.get("termination_reason"))
+            step += 1
+        return [
+            Episode(
+                seed=seeds[k],
+                observations=np.asarray(logs[k]["obs"], dtype=np.float64),
+                actions=np.asarray(logs[k]["act"], dtype=np.float64),
+                rewards=np.asarray(logs[k]["rew"], dtype=np.float64),
+                info={key: np.asarray(v) for key, v in logs[k]["info"].items()},
+                terminated=ends[k][0],
+                truncated=ends[k][1],
+                termination_reason=ends[k][2],
+            )
+            for k in range(n)
+        ]
+
+
+def _reset_agent(agent: Agent, seed: int) -> None:
+    if hasattr(agent, "seed") and callable(agent.seed):
+        agent.seed(seed)  # RandomAgent: same actions on every evaluation
+
+
+# ---------------------------------------------------------------------------- statistics
+def bootstrap_ci(
+    values: np.ndarray,
+    statistic: Callable[..., np.ndarray] = np.mean,
+    confidence: float = 0.95,
+    n_resamples: int = 10_000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Percentile-bootstrap confidence interval of ``statistic`` over the entries of ``values``."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    if values.size == 0:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, values.size, size=(n_resamples, values.size))
+    stats = statistic(values[idx], axis=1)
+    alpha = (1.0 - confidence) / 2.0
+    lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)
+
+
+def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
+    """Interquartile mean: mean of the middle 50 % (drops ``int(0.25 n)`` from each end).
+
+    Matches ``scipy.stats.trim_mean(scores, 0.25, axis)``, which rliable uses.
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    if axis is None:
+        scores, axis = scores.ravel(), 0
+    s = np.sort(scores, axis=axis)
+    n = s.shape[axis]
+    k = int(0.25 * n)
+    trimmed = np.take(s, np.arange(k, n - k), axis=axis)
+    out = trimmed.mean(axis=axis)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def stratified_bootstrap_ci(
+    scores: np.ndarray,
+    statistic: Callable[[np.ndarray], float] = iqm,
+    confidence: float = 0.95,
+    n_resamples: int = 5_000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """rliable's stratified bootstrap CI of ``statistic`` for a ``(runs, tasks)`` score matrix.
+
+    Each resample draws, for every task independently, ``runs`` runs with replacement, then
+    applies ``statistic`` to the resampled ``(runs, tasks)`` matrix (flattened).
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    if scores.ndim == 1:
+        scores = scores[:, None]
+    n_runs, n_tasks = scores.shape
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, n_runs, size=(n_resamples, n_runs, n_tasks))
+    resampled = np.take_along_axis(np.broadcast_to(scores, idx.shape), idx, axis=1)
+    flat = resampled.reshape(n_resamples, -1)
+    if statistic is iqm:
+        stats = iqm(flat, axis=1)
+    else:
+        stats = np.array([statistic(row) for row in flat])
+    alpha = (1.0 - confidence) / 2.0
+    lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)
+
+
+def normalized_score(total: float, oracle_total: float, untuned_total: float) -> float:
+    """``(total − untuned) / (oracle − untuned)``: untuned vehicle = 0, oracle = 1."""
+    gap = oracle_total - untuned_total
+    if abs(gap) < 1e-12:
+        return float("nan")
+    return float((total - untuned_total) / gap)
+
+
+# ---------------------------------------------------------------------------- the suite
+@dataclass
+class SuiteResult:
+    """Per-episode numbers of one agent on the benchmark suite."""
+
+    agent: str
+    seeds: np.ndarray
+    returns: np.ndarray  # Σ reward (T_D / W) per episode
+    mean_regret: np.ndarray  # mean over steps of T_D_opt − T_D, N
+    lengths: np.ndarray
+    violation_steps: np.ndarray  # steps with cost > 0
+    terminated: np.ndarray  # bool
+    termination_reasons: list[str | None]
+    episodes: list[Episode] = field(repr=False, default_factory=list)
+
+    @property
+    def total_return(self) -> float:
+        return float(self.returns.sum())
+
+    def summary(self, seed: int = 0) -> dict[str, Any]:
+        return {
+            "mean_return": float(self.returns.mean()),
+            "return_ci95": list(bootstrap_ci(self.returns, seed=seed)),
+            "mean_regret_N": float(self.mean_regret.mean()),
+            "regret_ci95_N": list(bootstrap_ci(self.mean_regret, seed=seed)),
+            "safety_violation_steps": int(self.violation_steps.sum()),
+            "episodes_with_violation": int((self.violation_steps > 0).sum()),
+            "terminations": int(self.terminated.sum()),
+            "mean_length": float(self.lengths.mean()),
+        }
+
+
+def suite_seeds(n_episodes: int, base: int = SUITE_SEED_BASE) -> np.ndarray:
+    return base + np.arange(n_episodes)
+
+
+def evaluate_on_suite(
+    agent: Agent, name: str, pool: EnvPool, seeds: Sequence[int], keep_episodes: bool = False
+) -> SuiteResult:
+    """Run ``agent`` on the seeded episodes of the suite (deterministic actions)."""
+    _reset_agent(agent, int(seeds[0]))
+    episodes = pool.run(agent, seeds)
+    zeros = np.zeros(0)
+    return SuiteResult(
+        agent=name,
+        seeds=np.asarray(seeds),
+        returns=np.array([ep.total_reward for ep in episodes]),
+        mean_regret=np.array([ep.info.get("regret", zeros).mean() if ep.length else np.nan
+                              for ep in episodes]),
+        lengths=np.array([ep.length for ep in episodes]),
+        violation_steps=np.array([int((ep.info.get("cost", zeros) > 0).sum()) for ep in episodes]),
+        terminated=np.array([ep.terminated for ep in episodes]),
+        termination_reasons=[ep.termination_reason for ep in episodes],
+        episodes=episodes if keep_episodes else [],
+    )
+
+
+def block_scores(
+    result: SuiteResult, oracle: SuiteResult, untuned: SuiteResult, n_blocks: int
+) -> np.ndarray:
+    """Normalised score of each of ``n_blocks`` fixed blocks of suite episodes (the 'tasks')."""
+    blocks = np.array_split(np.arange(result.returns.size), n_blocks)
+    return np.array([
+        normalized_score(result.returns[b].sum(), oracle.returns[b].sum(),
+                         untuned.returns[b].sum())
+        for b in blocks
+    ])
+
+
+def aggregate_runs(score_matrix: np.ndarray, seed: int = 0) -> dict[str, Any]:
+    """IQM and mean with stratified-bootstrap 95 % CIs for a ``(runs, tasks)`` matrix."""
+    m = np.atleast_2d(np.asarray(score_matrix, dtype=np.float64))
+    return {
+        "n_runs": int(m.shape[0]),
+        "n_tasks": int(m.shape[1]),
+        "iqm": iqm(m),
+        "iqm_ci95": list(stratified_bootstrap_ci(m, iqm, seed=seed)),
+        "mean": float(m.mean()),
+        "mean_ci95": list(stratified_bootstrap_ci(m, np.mean, seed=seed)),
+        "median": float(np.median(m)),
+    }
+
+
+# ---------------------------------------------------------------------------- policy map
+@dataclass
+class PolicyMap:
+    """Where a policy settles on a (slope, slip) grid with both held constant, vs the optimum.
+
+    Arrays have shape ``(len(slopes), len(slips))``; T_D in N; ``*_spread`` is the
+    max − min over the last ``window`` steps (0 when the policy has settled).
+    """
+
+    slopes: np.ndarray
+    slips: np.ndarray
+    eccentricity: np.ndarray
+    hook_height: np.ndarray
+    tractive_effort: np.ndarray
+    e_opt: np.ndarray
+    H_opt: np.ndarray
+    T_D_opt: np.ndarray
+    eccentricity_spread: np.ndarray
+    hook_height_spread: np.ndarray
+    weight: float
+
+    def deviations(self, band: float = 0.01) -> dict[str, Any]:
+        """Largest deviations; e and H judged only where ``|T_D_opt| > band · W``."""
+        gap = (self.T_D_opt - self.tractive_effort) / self.weight
+        judged = np.abs(self.T_D_opt) > band * self.weight
+        e_dev = np.where(judged, np.abs(self.eccentricity - self.e_opt), 0.0)
+        h_dev = np.where(judged, np.abs(self.hook_height - self.H_opt), 0.0)
+
+        def where(a):
+            i, j = np.unravel_index(np.argmax(a), a.shape)
+            return {"slope_rad": float(self.slopes[i]), "slip_ratio": float(self.slips[j])}
+
+        return {
+            "max_td_gap_frac_W": float(np.max(np.abs(gap))),
+            "max_td_gap_at": where(np.abs(gap)),
+            "max_e_dev": float(e_dev.max()),
+            "max_e_dev_at": where(e_dev),
+            "max_H_dev_cm": float(h_dev.max()),
+            "max_H_dev_at": where(h_dev),
+            "max_unsettled_e": float(self.eccentricity_spread.max()),
+            "max_unsettled_H_cm": float(self.hook_height_spread.max()),
+            "judged_points": int(judged.sum()),
+            "grid_points": int(judged.size),
+            "band_frac_W": band,
+        }
+
+    def passes(self, td_tol: float = 0.005, e_tol: float = 0.02, h_tol: float = 2.0,
+               band: float = 0.01) -> bool:
+        d = self.deviations(band)
+        return bool(d["max_td_gap_frac_W"] <= td_tol and d["max_e_dev"] <= e_tol
+                    and d["max_H_dev_cm"] <= h_tol)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in vars(self).items()}
+
+
+def policy_map(
+    agent: Agent,
+    pool: EnvPool,
+    slopes: np.ndarray | None = None,
+    slips: np.ndarray | None = None,
+    n_slopes: int = 11,
+    n_slips: int = 15,
+    settle_steps: int = 100,
+    window: int = 10,
+) -> PolicyMap:
+    """Hold each (slope, slip) constant (``reset(options=...)``) for ``settle_steps`` steps and
+    record where the policy settles (the last step) and how much it still moves (the last
+    ``window`` steps)."""
+    env = pool.envs[0]
+    if slopes is None:
+        slopes = np.linspace(*slope_range(env), n_slopes)
+    if slips is None:
+        slips = np.linspace(*slip_ratio_range(env), n_slips)
+    grid = [(float(b), float(i)) for b in slopes for i in slips]
+    options = [{"slope": b, "slip_ratio": i} for b, i in grid]
+    seeds = POLICY_MAP_SEED_BASE + np.arange(len(grid))
+    _reset_agent(agent, int(seeds[0]))
+    episodes = pool.run(agent, seeds, options, max_steps=settle_steps)
+    shape = (len(slopes), len(slips))
+
+    def last(key):
+        return np.array([ep.info[key][-1] for ep in episodes]).reshape(shape)
+
+    def spread(key):
+        return np.array([np.ptp(ep.info[key][-window:]) for ep in episodes]).reshape(shape)
+
+    return PolicyMap(
+        slopes=np.asarray(slopes, dtype=np.float64), slips=np.asarray(slips, dtype=np.float64),
+        eccentricity=last("eccentricity"), hook_height=last("hook_height"),
+        tractive_effort=last("tractive_effort"), e_opt=last("e_opt"), H_opt=last("H_opt"),
+        T_D_opt=last("T_D_opt"), eccentricity_spread=spread("eccentricity"),
+        hook_height_spread=spread("hook_height"), weight=vehicle_weight(env),
+    )

@@ -1,0 +1,234 @@
+"""The benchmark: every agent on the same seeded suite and policy-map grid, written up.
+
+:func:`run_benchmark` computes; :func:`write_report` writes ``report.json``, ``report.md``,
+``policy_map_<agent>.png`` and ``episode_trace.png``; :func:`markdown_table` is what
+``evaluate.py`` prints.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.baselines import BASELINES, make_baseline
+from agents.envs import SUITE_SEED_BASE, make_env, vehicle_weight
+from agents.evaluation import (
+    Agent,
+    EnvPool,
+    PolicyMap,
+    SuiteResult,
+    aggregate_runs,
+    block_scores,
+    evaluate_on_suite,
+    normalized_score,
+    policy_map,
+    suite_seeds,
+)
+from agents.loading import TrainedAgent, load_trained_agent
+
+ACCEPT_SCORE = 0.95
+ACCEPT_TD_GAP = 0.005  # fraction of W
+ACCEPT_E_DEV = 0.02
+ACCEPT_H_DEV = 2.0  # cm
+ACCEPT_BAND = 0.01  # e and H judged where |T_D_opt| > 1 % W
+
+
+@dataclass
+class Benchmark:
+    env_id: str
+    n_episodes: int = 100
+    n_blocks: int = 10  # the suite's fixed blocks of episodes: the "tasks" of the IQM
+    n_slopes: int = 11
+    n_slips: int = 15
+    settle_steps: int = 100
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    pool_size: int = 50
+
+
+def _map_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The policy map reads the settled state without clinometer noise, when the env allows."""
+    kwargs = {**env_kwargs, "clinometer_noise": 0.0}
+    try:
+        make_env(env_id, kwargs).close()
+    except TypeError:
+        kwargs = dict(env_kwargs)
+    return kwargs
+
+
+def load_models(paths: list[Path], env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Agent]:
+    """Load every model (raising :class:`~agents.loading.ModelLoadError` before anything runs)."""
+    env = make_env(env_id, env_kwargs)
+    agents: dict[str, Agent] = {}
+    for path in paths:
+        name = "ppo" if len(paths) == 1 else f"ppo_{Path(path).parent.name}"
+        agents[name] = load_trained_agent(path, env, name=name)
+    env.close()
+    return agents
+
+
+def run_benchmark(bench: Benchmark, models: dict[str, Agent],
+                  baselines: list[str] | None = None, seed: int = 0) -> dict[str, Any]:
+    """Evaluate ``models`` and the named baselines; return the report and the figures' data."""
+    baselines = list(BASELINES) if baselines is None else baselines
+    for required in ("oracle", "untuned"):  # the normalised score needs both
+        if required not in baselines:
+            baselines.append(required)
+    seeds = suite_seeds(bench.n_episodes)
+    pool = EnvPool(bench.env_id, min(bench.pool_size, bench.n_episodes), bench.env_kwargs)
+    map_pool = EnvPool(bench.env_id, bench.pool_size, _map_env_kwargs(bench.env_id,
+                                                                       bench.env_kwargs))
+    env0 = pool.envs[0]
+    weight = vehicle_weight(env0)
+    agents: dict[str, Agent] = {name: make_baseline(name, env0) for name in baselines}
+    agents.update(models)
+
+    results: dict[str, SuiteResult] = {}
+    maps: dict[str, PolicyMap] = {}
+    for name, agent in agents.items():
+        results[name] = evaluate_on_suite(agent, name, pool, seeds, keep_episodes=True)
+        if name != "random":
+            maps[name] = policy_map(agent, map_pool, n_slopes=bench.n_slopes,
+                                    n_slips=bench.n_slips, settle_steps=bench.settle_steps)
+    oracle, untuned = results["oracle"], results["untuned"]
+
+    report: dict[str, Any] = {
+        "env_id": bench.env_id,
+        "vehicle_weight_N": weight,
+        "suite": {"n_episodes": bench.n_episodes, "seeds": [int(seeds[0]), int(seeds[-1])],
+                  "seed_base": SUITE_SEED_BASE, "env_kwargs": bench.env_kwargs,
+                  "n_blocks": bench.n_blocks},
+        "policy_map_grid": {"n_slopes": bench.n_slopes, "n_slips": bench.n_slips,
+                            "settle_steps": bench.settle_steps,
+                            "env_kwargs": map_pool.env_kwargs},
+        "agents": {},
+    }
+    for name, res in results.items():
+        entry = {"kind": "ppo" if isinstance(agents[name], TrainedAgent) else "baseline",
+                 **res.summary(seed=seed),
+                 "total_return": res.total_return,
+                 "normalized_score": normalized_score(res.total_return, oracle.total_return,
+                                                      untuned.total_return)}
+        if name in maps:
+            dev = maps[name].deviations(ACCEPT_BAND)
+            dev["passes"] = maps[name].passes(ACCEPT_TD_GAP, ACCEPT_E_DEV, ACCEPT_H_DEV,
+                                              ACCEPT_BAND)
+            entry["policy_map"] = dev
+        report["agents"][name] = entry
+
+    ppo_names = [n for n in models]
+    if ppo_names:
+        matrix = np.array([block_scores(results[n], oracle, untuned, bench.n_blocks)
+                           for n in ppo_names])
+        agg = aggregate_runs(matrix, seed=seed)
+        agg["runs"] = ppo_names
+        agg["per_run_score"] = [report["agents"][n]["normalized_score"] for n in ppo_names]
+        report["aggregate"] = {"ppo": agg}
+        report["acceptance"] = {
+            n: {
+                "normalized_score": report["agents"][n]["normalized_score"],
+                "score_ok": report["agents"][n]["normalized_score"] >= ACCEPT_SCORE,
+                "policy_map_ok": report["agents"][n]["policy_map"]["passes"],
+            }
+            for n in ppo_names
+        }
+    pool.close()
+    map_pool.close()
+    return {"report": report, "results": results, "maps": maps}
+
+
+# ---------------------------------------------------------------------------- writing
+def _fmt_ci(lo: float, hi: float, digits: int = 1) -> str:
+    return f"[{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def markdown_table(report: dict[str, Any]) -> str:
+    w = report["vehicle_weight_N"]
+    lines = [
+        "| agent | mean return | mean regret (N) [95 % CI] | normalised score | safety "
+        "violations (steps / episodes) | terminations | map: max T_D gap (% W) | "
+        "map: max abs(e − e_opt) | map: max abs(H − H_opt) (cm) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, a in report["agents"].items():
+        pm = a.get("policy_map")
+        map_cols = ("– | – | –" if pm is None else
+                    f"{100 * pm['max_td_gap_frac_W']:.3f} | {pm['max_e_dev']:.4f} | "
+                    f"{pm['max_H_dev_cm']:.2f}")
+        lines.append(
+            f"| {name} | {a['mean_return']:.3f} | {a['mean_regret_N']:.1f} "
+            f"{_fmt_ci(*a['regret_ci95_N'])} | {a['normalized_score']:.4f} | "
+            f"{a['safety_violation_steps']} / {a['episodes_with_violation']} | "
+            f"{a['terminations']} | {map_cols} |"
+        )
+    lines.append("")
+    lines.append(f"W = {w:.0f} N; return = Σ T_D / W over the episode; regret = T_D_opt − T_D "
+                 "per step, averaged over the episode.")
+    agg = report.get("aggregate", {}).get("ppo")
+    if agg:
+        lines.append("")
+        lines.append(
+            f"PPO over {agg['n_runs']} run(s) × {agg['n_tasks']} suite blocks: IQM normalised "
+            f"score {agg['iqm']:.4f} {_fmt_ci(*agg['iqm_ci95'], 4)}, mean {agg['mean']:.4f} "
+            f"{_fmt_ci(*agg['mean_ci95'], 4)} (95 % stratified-bootstrap CIs over runs)."
+        )
+    return "\n".join(lines)
+
+
+def _markdown(report: dict[str, Any], figures: list[str]) -> str:
+    s = report["suite"]
+    out = [
+        f"# Benchmark report: {report['env_id']}",
+        "",
+        f"Suite: {s['n_episodes']} seeded episodes (seeds {s['seeds'][0]}–{s['seeds'][1]}, "
+        "never used in training), deterministic actions. Normalised score from suite totals: "
+        "untuned vehicle (e = 0, H = 0) = 0, oracle = 1.",
+        "",
+        markdown_table(report),
+        "",
+    ]
+    if "acceptance" in report:
+        out += ["## Acceptance", "",
+                f"Score ≥ {ACCEPT_SCORE}; policy map over slope [0, π/18] × the env's slip "
+                f"range: T_D within {100 * ACCEPT_TD_GAP} % W of T_D_opt everywhere; within "
+                f"{ACCEPT_E_DEV} of e_opt and {ACCEPT_H_DEV} cm of H_opt where |T_D_opt| > "
+                f"{100 * ACCEPT_BAND:.0f} % W.", ""]
+        for name, acc in report["acceptance"].items():
+            verdict = "PASS" if acc["score_ok"] and acc["policy_map_ok"] else "FAIL"
+            out.append(f"- {name}: score {acc['normalized_score']:.4f} "
+                       f"({'ok' if acc['score_ok'] else 'below'}), policy map "
+                       f"{'ok' if acc['policy_map_ok'] else 'outside tolerance'} → {verdict}")
+        out.append("")
+    out += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    return "\n".join(out) + "\n"
+
+
+def write_report(bench_out: dict[str, Any], out_dir: Path, trace_agents: list[str] | None = None,
+                 map_agents: list[str] | None = None) -> list[Path]:
+    """Write report.json, report.md and the figures into ``out_dir``; return the paths."""
+    from agents.plots import plot_episode_trace, plot_policy_map
+
+    report, results, maps = bench_out["report"], bench_out["results"], bench_out["maps"]
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ppo = [n for n, a in report["agents"].items() if a["kind"] == "ppo"]
+    map_agents = map_agents or (ppo[:1] + ["oracle"] if ppo else ["oracle"])
+    trace_agents = trace_agents or (ppo[:1] + ["oracle", "paper_rule", "untuned"])
+    figures: list[Path] = []
+    for name in map_agents:
+        if name in maps:
+            figures.append(plot_policy_map(maps[name], out_dir / f"policy_map_{name}.png",
+                                           title=f"{name} on {report['env_id']}"))
+    traces = {n: results[n].episodes[0] for n in trace_agents if n in results}
+    if traces:
+        figures.append(plot_episode_trace(traces, out_dir / "episode_trace.png",
+                                          report["vehicle_weight_N"],
+                                          title=f"{report['env_id']}: suite episode 0"))
+    full = dict(report)
+    full["policy_maps"] = {n: m.to_dict() for n, m in maps.items()}
+    (out_dir / "report.json").write_text(json.dumps(full, indent=1))
+    (out_dir / "report.md").write_text(_markdown(report, [f.name for f in figures]))
+    return [out_dir / "report.json", out_dir / "report.md", *figures]

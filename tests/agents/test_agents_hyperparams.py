@@ -1,0 +1,54 @@
+from pathlib import Path
+
+import pytest
+
+from agents.hyperparams import (
+    DEFAULT_HYPERPARAMS_FILE,
+    HyperparamsError,
+    load_hyperparams,
+    parse_hyperparams,
+)
+
+
+def test_default_file_has_every_slope_env_id():
+    for env_id in ("SlopeTraction-v0", "SlopeTractionWide-v0", "SlopeTractionRandomSoil-v0"):
+        hp = load_hyperparams(env_id)
+        assert hp.n_envs >= 1 and hp.n_timesteps >= 1
+        assert hp.policy == "MlpPolicy"
+    assert DEFAULT_HYPERPARAMS_FILE.is_file()
+
+
+def test_zoo_conventions_are_understood():
+    hp = parse_hyperparams("X-v0", {
+        "n_envs": 8, "n_timesteps": 1e5, "policy": "MlpPolicy",
+        "normalize": "dict(norm_obs=True, norm_reward=False)", "learning_rate": "lin_3e-4",
+        "clip_range": 0.1, "policy_kwargs": "dict(activation_fn=nn.ReLU, net_arch=[8])",
+        "gamma": 0.9,
+    })
+    assert (hp.n_envs, hp.n_timesteps, hp.normalize) == (8, 100_000, True)
+    assert hp.normalize_kwargs == {"norm_obs": True, "norm_reward": False}
+    lr = hp.ppo_kwargs["learning_rate"]
+    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4)
+    import torch.nn as nn
+
+    assert hp.ppo_kwargs["policy_kwargs"]["activation_fn"] is nn.ReLU
+    assert hp.ppo_kwargs["gamma"] == 0.9
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"frame_stack": 4}, "not supported"),
+    ({"not_a_ppo_arg": 1}, "unknown PPO keywords"),
+    ({"learning_rate": "exp_1e-3"}, "lin_"),
+])
+def test_bad_entries_raise(entry, message):
+    with pytest.raises(HyperparamsError, match=message):
+        parse_hyperparams("X-v0", entry)
+
+
+def test_missing_file_and_env_id(tmp_path: Path):
+    with pytest.raises(HyperparamsError, match="not found"):
+        load_hyperparams("SlopeTraction-v0", tmp_path / "nope.yml")
+    f = tmp_path / "ppo.yml"
+    f.write_text("Other-v0:\n  n_envs: 1\n")
+    with pytest.raises(HyperparamsError, match="no entry for 'SlopeTraction-v0'"):
+        load_hyperparams("SlopeTraction-v0", f)

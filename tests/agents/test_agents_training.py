@@ -1,0 +1,75 @@
+"""Short PPO runs on Pendulum-v1: save/reload/predict, resume, and refusing to clobber runs."""
+
+import json
+import shutil
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from conftest import pendulum_config
+from stable_baselines3.common.callbacks import BaseCallback
+
+from agents.loading import load_trained_agent
+from agents.training import RunExistsError, latest_checkpoint, train
+
+
+class StopAt(BaseCallback):
+    """Stops learning once ``at`` steps are done: a stand-in for an interruption."""
+
+    def __init__(self, at: int):
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        return self.num_timesteps < self.at
+
+
+def test_run_folder_contents(pendulum_run):
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "evaluations.json",
+                 "learning_curve.png"):
+        assert (pendulum_run / name).is_file(), name
+    history = json.loads((pendulum_run / "evaluations.json").read_text())
+    assert [h["timesteps"] for h in history] == [0, 1024, 2048]
+
+
+def test_save_reload_predicts_same_actions(pendulum_run):
+    env = gym.make("Pendulum-v1")
+    obs = np.stack([env.reset(seed=s)[0] for s in range(16)])
+    first = load_trained_agent(pendulum_run / "model.zip", env)
+    second = load_trained_agent(pendulum_run, env)  # a run folder works too
+    a1, _ = first.predict(obs, deterministic=True)
+    a2, _ = second.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(a1, a2)
+    assert first.model.num_timesteps == 2048
+    # observations are normalised with the saved statistics, not passed raw
+    assert first.obs_normalizer is not None
+    assert not np.allclose(first.normalize(obs), obs)
+
+
+def test_resume_continues_the_timestep_count(tmp_path, pendulum_yaml):
+    cfg = pendulum_config(tmp_path, pendulum_yaml, total_timesteps=4096)
+    run_dir = train(cfg, callbacks=[StopAt(1500)])  # "interrupted" mid-rollout
+    assert not (run_dir / "model.zip").exists()
+    assert latest_checkpoint(run_dir)["timesteps"] == 1024  # lost < one checkpoint interval
+    with pytest.raises(RunExistsError, match="--resume"):
+        train(cfg)
+    cfg.resume = True
+    train(cfg)
+    agent = load_trained_agent(run_dir / "model.zip", gym.make("Pendulum-v1"))
+    assert agent.model.num_timesteps == 4096
+    history = json.loads((run_dir / "evaluations.json").read_text())
+    assert [h["timesteps"] for h in history] == [0, 1024, 2048, 3072, 4096]
+
+
+def test_train_cli_resume(tmp_path, pendulum_run, pendulum_yaml):
+    import train as train_cli
+
+    out = tmp_path / "runs"
+    shutil.copytree(pendulum_run.parents[2], out)
+    common = ["--env", "Pendulum-v1", "--output", str(out), "--hyperparams",
+              str(pendulum_yaml), "--no-progress", "--eval-freq", "1024",
+              "--checkpoint-freq", "1024"]
+    assert train_cli.main(common) == 2  # exists: refuses, nothing touched
+    assert train_cli.main([*common, "--resume", "--timesteps", "3072"]) == 0
+    agent = load_trained_agent(out / "ppo" / "Pendulum-v1" / "seed_0" / "model.zip")
+    assert agent.model.num_timesteps == 3072
