@@ -1,0 +1,438 @@
+"""Native vector environment: N copies of SlopeTraction stepped with batched numpy."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium import error, logger
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _core
+from ._core import (
+    BLOCK,
+    COLS,
+    HEADER,
+    INFO_KEYS,
+    N_NORMAL,
+    N_UNIFORM,
+    Setup,
+    check_reset_options,
+    make_setup,
+)
+from .table import CH, MODEL_CHANNELS, ResponseTable
+
+__all__ = ["SlopeTractionVectorEnv"]
+
+
+class SlopeTractionVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`~slope_env.envs.SlopeTractionEnv`, batched.
+
+    Same keywords, spaces, rewards, ``info`` keys and episode processes as the single
+    env (see its docstring); every quantity is an array over the copies and ``info``
+    follows Gymnasium's vector convention (``info[key]`` an array, ``info["_" + key]``
+    its mask; ``termination_reason`` present only when some copy terminated).
+
+    Extra keywords: ``num_envs``; ``max_episode_steps`` (truncation, 200 through the
+    registration); ``autoreset_mode`` (``AutoresetMode.NEXT_STEP`` -- Gymnasium's
+    default: the step after an episode ends resets that copy, ignoring its action,
+    and returns reward 0 -- or ``SAME_STEP``, which resets in the same step and puts
+    the last observation and info in ``info["final_obs"]``, ``info["final_info"]``, as
+    used by the stable-baselines3 adapter; or ``DISABLED``).
+
+    Seeding: ``reset(seed=s)`` seeds copy k with ``s + k`` (a list gives one seed per
+    copy) and copy k then draws exactly what a single env reset with that seed draws,
+    so the vector env reproduces N single envs (``SyncVectorEnv``) step for step.
+    Only resets loop over copies (one generator call each); steps are pure numpy.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = 200,
+                 render_mode: str | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 **kwargs: Any) -> None:
+        if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
+            raise ValueError(f"num_envs={num_envs!r}: needs an int >= 1")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r}: must be one of "
+                             f"{self.metadata['render_modes']} or None")
+        mode = AutoresetMode(autoreset_mode)
+        self.metadata = dict(type(self).metadata, autoreset_mode=mode)
+        self.autoreset_mode = mode
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = (None if max_episode_steps is None or max_episode_steps < 0
+                                  else int(max_episode_steps))
+        self.render_mode = render_mode
+        self._kwargs = dict(kwargs)
+        self.setup: Setup = make_setup(**kwargs)
+        s = self.setup
+        self.single_observation_space = s.observation_space
+        self.single_action_space = s.action_space
+        self.observation_space = batch_space(s.observation_space, self.num_envs)
+        self.action_space = batch_space(s.action_space, self.num_envs)
+        self.eccentricity_rate = s.eccentricity_rate
+        self.hook_height_rate = s.hook_height_rate
+        self.eccentricity_range = s.eccentricity_range
+        self.hook_height_range = s.hook_height_range
+        self.safety_eccentricity_range = s.safety_eccentricity_range
+        self.safety_hook_height_range = s.safety_hook_height_range
+        self.weight = s.weight
+        n = self.num_envs
+        self._interp = (s.pool.interpolator if s.pool is not None
+                        else s.table.interpolator)  # type: ignore[union-attr]
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._ar = np.arange(n)
+        self._blocks = np.zeros((n, BLOCK, COLS))
+        self._amp = np.zeros((n, 3))
+        self._kw = np.zeros((n, 3))
+        self._ph = np.zeros((n, 3))
+        self._c = np.zeros(n)
+        self._r = np.zeros(n)
+        self.slope = np.zeros(n)
+        self.slip_ratio = np.zeros(n)
+        self._slip_fixed = np.zeros(n, dtype=bool)
+        self.eccentricity = np.zeros(n)
+        self.hook_height = np.zeros(n)
+        self.position = np.zeros(n)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.soil_index = np.zeros(n, dtype=np.int64)
+        self._offset = np.zeros(n, dtype=np.intp)
+        self._nz = np.zeros((n, 2))
+        self._prev_done = np.zeros(n, dtype=bool)
+        self._mask_true = np.ones(n, dtype=bool)
+        self._mask_true.flags.writeable = False
+        self._obs_lo = s.observation_space.low.astype(np.float64)
+        self._obs_hi = s.observation_space.high.astype(np.float64)
+        self._have_state = False
+        self._last: dict[str, np.ndarray] | None = None
+        self._renderer = None
+
+    # -- public helpers -----------------------------------------------------------
+    @property
+    def table(self) -> ResponseTable:
+        """The response table (randomised soil: of copy 0's soil; see ``tables``)."""
+        s = self.setup
+        if s.pool is not None:
+            return s.pool.table(int(self.soil_index[0]))
+        return s.table  # type: ignore[return-value]
+
+    def table_of(self, k: int) -> ResponseTable:
+        """The response table of copy ``k``'s current soil."""
+        s = self.setup
+        return s.pool.table(int(self.soil_index[k])) if s.pool is not None else s.table
+
+    # -- Gymnasium API ------------------------------------------------------------
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None):
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + k for k in range(n)]
+            self._np_random, self._np_random_seed = seeding.np_random(int(seed))
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"reset(seed=list) needs {n} seeds, got {len(seeds)}")
+        options = dict(options) if options else {}
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            idx = self._ar
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError("options['reset_mask'] must be a bool array of shape "
+                                 f"({n},) with at least one True")
+            if not self._have_state and not mask.all():
+                raise error.ResetNeeded("the first reset must reset every copy")
+            idx = np.flatnonzero(mask)
+        for k in idx:
+            if seeds[k] is not None or self._rngs[k] is None:
+                self._rngs[k], _ = seeding.np_random(seeds[k])
+        self._reset_envs(idx, check_reset_options(self.setup, options))
+        self._have_state = True
+        self._prev_done[idx] = False
+        obs, _, _, info = self._evaluate()
+        return obs, info
+
+    def step(self, actions):
+        if not self._have_state:
+            raise error.ResetNeeded("call reset() before step()")
+        a = self._check_actions(actions)
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.NEXT_STEP:
+            done = self._prev_done
+            any_done = bool(done.any())
+            self._advance(a, ~done if any_done else None)
+            if any_done:
+                self._reset_envs(np.flatnonzero(done), {})
+            obs, reward, terminated, info = self._evaluate()
+            truncated = self._truncated()
+            if any_done:
+                reward[done] = 0.0
+                terminated[done] = False
+                truncated[done] = False
+            self._prev_done = terminated | truncated
+            return obs, reward, terminated, truncated, info
+        self._advance(a, None)
+        obs, reward, terminated, info = self._evaluate()
+        truncated = self._truncated()
+        if mode == AutoresetMode.SAME_STEP:
+            done = terminated | truncated
+            if done.any():
+                idx = np.flatnonzero(done)
+                final_obs = np.full(self.num_envs, None, dtype=object)
+                for k in idx:
+                    final_obs[k] = obs[k].copy()
+                final_info: dict[str, Any] = {}
+                for key, val in info.items():
+                    if key.startswith("_"):
+                        continue
+                    arr = np.zeros_like(val) if val.dtype != object else np.full(
+                        self.num_envs, None, dtype=object)
+                    arr[idx] = val[idx]
+                    final_info[key] = arr
+                    final_info["_" + key] = done & info["_" + key]
+                self._reset_envs(idx, {})
+                obs, _, _, info = self._evaluate()
+                info["final_obs"], info["_final_obs"] = final_obs, done.copy()
+                info["final_info"], info["_final_info"] = final_info, done.copy()
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            logger.warn("render() called without a render_mode; "
+                        'use gymnasium.make_vec(..., render_mode="rgb_array")')
+            return None
+        if self._last is None:
+            raise error.ResetNeeded("call reset() before render()")
+        if self._renderer is None:
+            from .rendering import Renderer
+
+            self._renderer = Renderer(self.setup)
+        frames = []
+        for k in range(self.num_envs):
+            info = {key: float(self._last[key][k]) for key in INFO_KEYS}
+            frames.append(self._renderer.frame({
+                "info": info, "inclination": float(self._last["inclination"][k]),
+                "measured_slope": float(self._last["measured_slope"][k])}))
+        return tuple(frames)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._mask_true = np.ones(self.num_envs, dtype=bool)
+        self._mask_true.flags.writeable = False
+
+    # -- internals ----------------------------------------------------------------
+    def _check_actions(self, actions) -> np.ndarray:
+        try:
+            a = np.array(actions, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"actions must be numbers of shape ({self.num_envs}, 2), got "
+                             f"{actions!r}") from err
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2) (a0 for e, a1 for "
+                             f"H per copy), got shape {a.shape}")
+        if not np.isfinite(a).all():
+            bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+            raise ValueError(f"actions must be finite (no NaN or inf); copies {bad[:10].tolist()}"
+                             " have non-finite entries")
+        np.maximum(a, -1.0, out=a)
+        np.minimum(a, 1.0, out=a)
+        return a
+
+    def _truncated(self) -> np.ndarray:
+        if self.max_episode_steps is None:
+            return np.zeros(self.num_envs, dtype=bool)
+        return self.steps >= self.max_episode_steps
+
+    def _slope_at(self, x: np.ndarray, idx=slice(None)) -> np.ndarray:
+        z = np.sin(self._kw[idx] * x[:, None] + self._ph[idx])
+        z *= self._amp[idx]
+        return self._c[idx] + self._r[idx] * (z[:, 0] + z[:, 1] + z[:, 2])
+
+    def _reset_envs(self, idx: np.ndarray, opts: dict[str, float]) -> None:
+        s = self.setup
+        m = len(idx)
+        hdr = np.empty((m, HEADER))
+        zs = np.empty((m, BLOCK * N_NORMAL))
+        us = np.empty((m, BLOCK * N_UNIFORM))
+        nz = np.empty((m, 2))
+        for j, k in enumerate(idx):
+            rng = self._rngs[k]
+            if rng is None:
+                rng, _ = seeding.np_random(None)
+                self._rngs[k] = rng
+            hdr[j], zs[j], us[j], nz[j] = _core.draw_episode(rng)
+        self._blocks[idx] = _core.make_block(zs, us)
+        raw = 0.2 + 0.8 * hdr[:, _core.H_AMP]
+        self._amp[idx] = raw / raw.sum(axis=1, keepdims=True)
+        wl_lo, wl_hi = s.terrain_wavelength
+        self._kw[idx] = 2.0 * math.pi / (wl_lo + (wl_hi - wl_lo) * hdr[:, _core.H_WAVE])
+        self._ph[idx] = 2.0 * math.pi * hdr[:, _core.H_PHASE]
+        lo, hi = s.slope_range
+        if "slope" in opts:
+            self._c[idx], self._r[idx] = opts["slope"], 0.0
+        else:
+            self._c[idx], self._r[idx] = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        ilo, ihi = s.slip_range
+        if "slip_ratio" in opts:
+            self.slip_ratio[idx] = opts["slip_ratio"]
+            self._slip_fixed[idx] = True
+        else:
+            self.slip_ratio[idx] = ilo + (ihi - ilo) * hdr[:, _core.H_SLIP0]
+            self._slip_fixed[idx] = False
+        if s.pool is not None:
+            k = np.minimum((hdr[:, _core.H_SOIL] * len(s.pool)).astype(np.int64),
+                           len(s.pool) - 1)
+            s.pool.ensure(k)
+            self.soil_index[idx] = k
+            self._offset[idx] = k * s.pool.n_nodes
+        if s.initial_mechanism == "random":
+            elo = max(s.eccentricity_range[0], s.safety_eccentricity_range[0])
+            ehi = min(s.eccentricity_range[1], s.safety_eccentricity_range[1])
+            hlo = max(s.hook_height_range[0], s.safety_hook_height_range[0])
+            hhi = min(s.hook_height_range[1], s.safety_hook_height_range[1])
+            e0 = elo + (ehi - elo) * hdr[:, _core.H_E0]
+            h0 = hlo + (hhi - hlo) * hdr[:, _core.H_H0]
+        else:
+            e0 = min(max(0.0, s.eccentricity_range[0]), s.eccentricity_range[1])
+            h0 = min(max(0.0, s.hook_height_range[0]), s.hook_height_range[1])
+        self.eccentricity[idx] = opts.get("eccentricity", e0)
+        self.hook_height[idx] = opts.get("hook_height", h0)
+        self.position[idx] = 0.0
+        self.steps[idx] = 0
+        self.slope[idx] = self._slope_at(np.zeros(m), idx)
+        self._nz[idx] = nz
+
+    def _advance(self, a: np.ndarray, active: np.ndarray | None) -> None:
+        """Apply the actions and move the world one control period (all copies; copies
+        about to be reset are overwritten afterwards, but draw nothing)."""
+        s = self.setup
+        e = self.eccentricity + a[:, 0] * s.eccentricity_rate
+        np.maximum(e, s.eccentricity_range[0], out=e)
+        np.minimum(e, s.eccentricity_range[1], out=e)
+        h = self.hook_height + a[:, 1] * s.hook_height_rate
+        np.maximum(h, s.hook_height_range[0], out=h)
+        np.minimum(h, s.hook_height_range[1], out=h)
+        self.eccentricity, self.hook_height = e, h
+        self.position = self.position + s.wheel_speed * (1.0 - self.slip_ratio) * (
+            _core.CONTROL_PERIOD)
+        k = self.steps % BLOCK
+        refill = (k == 0) & (self.steps > 0)
+        if active is not None:
+            refill &= active
+        if refill.any():
+            for j in np.flatnonzero(refill):
+                self._blocks[j] = _core.make_block(
+                    *_core.draw_block(self._rngs[j]))  # type: ignore[arg-type]
+        rows = self._blocks[self._ar, k]
+        self.steps = self.steps + 1
+        self.slope = self._slope_at(self.position)
+        lo, hi = s.slip_range
+        slip = self.slip_ratio
+        if s.slip_mode == "ou":
+            new = slip + _core.OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * rows[:, 2]
+            new = np.where(new > hi, 2.0 * hi - new, new)
+            new = np.where(new < lo, 2.0 * lo - new, new)
+            np.maximum(new, lo, out=new)
+            np.minimum(new, hi, out=new)
+        elif s.slip_mode == "steps":
+            new = np.where(rows[:, 3] < _core.STEP_JUMP_PROB, lo + (hi - lo) * rows[:, 4], slip)
+        else:
+            new = slip
+        self.slip_ratio = np.where(self._slip_fixed, slip, new)
+        self._nz = rows[:, :2]
+
+    def _evaluate(self):
+        """Interpolate (or solve) at every copy's state: obs, reward, terminated, info."""
+        s = self.setup
+        slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
+        v = self._interp.batch(slope, slip, e, h, self._offset if s.pool is not None else 0)
+        wf, wr = v[CH["front_load"]], v[CH["rear_load"]]
+        feasible = (v[CH["feasible"]] > 0.5) & (wf > 0.0) & (wr > 0.0)
+        if s.exact:
+            feasible = self._solve_exact(v, feasible)
+        td, to = v[CH["tractive_effort"]], v[CH["T_D_opt"]]
+        sel, seh = s.safety_eccentricity_range
+        shl, shh = s.safety_hook_height_range
+        outside = (e < sel - 1e-9) | (e > seh + 1e-9) | (h < shl - 1e-9) | (h > shh + 1e-9)
+        infeasible = ~feasible
+        cost = (outside | infeasible).astype(np.float64)
+        reward = td / s.weight
+        if s.safety_penalty:
+            reward -= s.safety_penalty * outside
+        info: dict[str, Any] = {
+            "tractive_effort": td, "e_opt": v[CH["e_opt"]], "H_opt": v[CH["H_opt"]],
+            "T_D_opt": to, "regret": to - td, "front_load": wf, "rear_load": wr,
+            "front_sinkage": v[CH["front_sinkage"]], "rear_sinkage": v[CH["rear_sinkage"]],
+            "front_skid": v[CH["front_skid"]], "cost": cost, "slope": slope.copy(),
+            "slip_ratio": slip.copy(), "eccentricity": e.copy(), "hook_height": h.copy(),
+        }
+        mask = self._mask_true
+        for key in INFO_KEYS:
+            info["_" + key] = mask
+        if s.pool is not None:
+            info["soil_index"] = self.soil_index.copy()
+            info["_soil_index"] = mask
+        terminated = infeasible
+        if s.terminate_on_safety_violation:
+            terminated = terminated | outside
+        if terminated.any():
+            reward[infeasible] = s.infeasible_reward
+            reason = np.full(self.num_envs, None, dtype=object)
+            reason[terminated & outside] = "safety_limit"
+            reason[infeasible & (wf <= wr)] = "front_axle_unloaded"
+            reason[infeasible & (wf > wr)] = "rear_axle_unloaded"
+            info["termination_reason"] = reason
+            info["_termination_reason"] = terminated.copy()
+        m = slope + v[CH["inclination"]]
+        if s.clinometer_noise:
+            m += s.clinometer_noise * self._nz[:, 0]
+        np.maximum(m, self._obs_lo[0], out=m)
+        np.minimum(m, self._obs_hi[0], out=m)
+        obs = np.empty((self.num_envs, 4), dtype=np.float32)
+        obs[:, 0] = m
+        if s.slip_noise:
+            ms = slip + s.slip_noise * self._nz[:, 1]
+            np.maximum(ms, 0.0, out=ms)
+            np.minimum(ms, 1.0, out=ms)
+            obs[:, 1] = ms
+        else:
+            obs[:, 1] = slip
+        obs[:, 2] = e
+        obs[:, 3] = h
+        self._last = dict(info, inclination=v[CH["inclination"]], measured_slope=m)
+        return obs, reward, terminated, info
+
+    def _solve_exact(self, v: np.ndarray, feasible: np.ndarray) -> np.ndarray:
+        s = self.setup
+        groups = ([(np.arange(self.num_envs), s.model)] if s.pool is None else
+                  [(np.flatnonzero(self.soil_index == k), s.pool.models[k])
+                   for k in np.unique(self.soil_index)])
+        feasible = feasible.copy()
+        for idx, model in groups:
+            st = model.solve(slope=self.slope[idx], eccentricity=self.eccentricity[idx],
+                             hook_height=self.hook_height[idx], slip_ratio=self.slip_ratio[idx],
+                             on_infeasible="flag")
+            ok = np.asarray(st.feasible, dtype=bool).reshape(-1)
+            feasible[idx] = ok
+            for name in MODEL_CHANNELS[:-1]:
+                col = np.asarray(getattr(st, name), dtype=np.float64).reshape(-1)
+                v[CH[name], idx] = np.where(ok, col, v[CH[name], idx])
+        return feasible

@@ -1,0 +1,21 @@
+"""Fixtures for the environment tests."""
+
+from __future__ import annotations
+
+import pytest
+from synthetic_traction import SyntheticModel
+
+
+@pytest.fixture
+def synthetic_model():
+    return SyntheticModel()
+
+
+@pytest.fixture
+def tmp_cache(tmp_path, monkeypatch):
+    """An empty table cache directory (and an empty in-memory table cache)."""
+    monkeypatch.setenv("SLOPE_ENV_CACHE", str(tmp_path / "cache"))
+    from slope_env.envs import table
+
+    monkeypatch.setattr(table, "_MEMORY", {})
+    return tmp_path / "cache"
