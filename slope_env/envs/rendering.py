@@ -72,7 +72,7 @@ class Renderer:
         p_r, p_f, g, hook = geo["rear_axle"], geo["front_axle"], geo["cg"], geo["hook"]
         ax = self.ax
         ax.clear()
-        centre = 0.5 * (p_r + p_f)
+        centre = 0.5 * (p_r + p_f) - 30.0 * t  # leave room for the towed machine
         half_w = 120.0
         half_h = half_w * self.size[0] / self.size[1]
         ax.set_xlim(centre[0] - half_w, centre[0] + half_w)
@@ -84,34 +84,34 @@ class Renderer:
                               centre[1] - 300), (centre[0] + 300, centre[1] + 300),
                               (centre[0] - 300, centre[1] + 300)], closed=True,
                              facecolor="#eef4fb", edgecolor="none", zorder=0))
-        # wheels (drawn first: the soil covers their sunk part)
+        # body: a box over the axle line (behind the wheels), and the drawbar with the
+        # hook post behind the rear axle
+        back, front = p_r - 12.0 * u, p_f + 12.0 * u
+        body = [tuple(back + 8 * w), tuple(front + 8 * w), tuple(front + 32 * w),
+                tuple(back + 32 * w)]
+        ax.add_patch(Polygon(body, closed=True, facecolor="#f2b134", edgecolor="#8a5a00",
+                             zorder=2))
+        post_base = p_r - (v.hitch_distance - v.wheelbase / 2) * u
+        ax.plot(*np.array([p_r + 10 * w, post_base + 10 * w]).T, color="#555", lw=3, zorder=2)
+        ax.plot(*np.array([post_base + min(10.0, info["hook_height"]) * w, hook]).T,
+                color="#555", lw=3, zorder=2)
+        ax.add_patch(Circle(tuple(hook), 2.2, facecolor="black", zorder=7))
+        # wheels over the body; the soil, drawn next, covers their sunk part
         for p, r in ((p_r, v.rear_radius), (p_f, v.front_radius)):
-            ax.add_patch(Circle(tuple(p), r, facecolor="#3b3b3b", edgecolor="black", zorder=2))
+            ax.add_patch(Circle(tuple(p), r, facecolor="#3b3b3b", edgecolor="black", zorder=3))
             ax.add_patch(Circle(tuple(p), 0.35 * r, facecolor="#9a9a9a", zorder=3))
-        # soil: everything below the terrain line, semi-transparent over the wheels
-        far = 400.0
+        far = 600.0
         a, b = -far * t, far * t
         soil = [tuple(a), tuple(b), tuple(b - far * n), tuple(a - far * n)]
         ax.add_patch(Polygon(soil, closed=True, facecolor="#c8a165", edgecolor="#7a5a2b",
                              alpha=0.85, zorder=4))
-        # body: a box over the axle line, and the hook post behind the rear axle
-        back, front = p_r - 12.0 * u, p_f + 12.0 * u
-        body = [tuple(back + 2 * w), tuple(front + 2 * w), tuple(front + 30 * w),
-                tuple(back + 30 * w)]
-        ax.add_patch(Polygon(body, closed=True, facecolor="#f2b134", edgecolor="#8a5a00",
-                             alpha=0.9, zorder=5))
-        post_base = p_r - (v.hitch_distance - v.wheelbase / 2) * u
-        ax.plot(*np.array([p_r + 6 * w, post_base + 6 * w]).T, color="#555", lw=3, zorder=5)
-        ax.plot(*np.array([post_base, post_base + max(info["hook_height"], 0.0) * w]).T,
-                color="#555", lw=3, zorder=5)
-        ax.add_patch(Circle(tuple(hook), 2.2, facecolor="black", zorder=7))
-        # towed machine, downslope, on the surface
-        tow_c = -(v.hitch_distance - v.wheelbase / 2) * u + p_r - 70 * t
-        tow = [tuple(tow_c - 18 * t), tuple(tow_c + 18 * t), tuple(tow_c + 18 * t + 22 * n),
-               tuple(tow_c - 18 * t + 22 * n)]
+        # the towed machine, downslope on the surface, and the tow line to F
+        tow_c = (float(p_r @ t) - (v.hitch_distance - v.wheelbase / 2) - 55.0) * t
+        tow = [tuple(tow_c - 15 * t), tuple(tow_c + 15 * t), tuple(tow_c + 15 * t + 20 * n),
+               tuple(tow_c - 15 * t + 20 * n)]
         ax.add_patch(Polygon(tow, closed=True, facecolor="#a7b7c7", edgecolor="#456",
                              zorder=5))
-        ax.plot(*np.array([hook, tow_c + 18 * t + 14 * n]).T, color="#333", lw=1.2,
+        ax.plot(*np.array([hook, tow_c + 15 * t + 14 * n]).T, color="#333", lw=1.2,
                 ls="--", zorder=6)
         # centre of gravity
         ax.add_patch(Circle(tuple(g), 3.0, facecolor="white", edgecolor="black", zorder=8))

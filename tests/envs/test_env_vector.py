@@ -1,0 +1,147 @@
+"""The native vector env against N single envs, and the stable-baselines3 adapter."""
+
+from __future__ import annotations
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import slope_env  # noqa: F401
+from slope_env.envs import SlopeTractionVectorEnv
+from slope_env.envs._core import INFO_KEYS
+
+
+def _assert_info_equal(a: dict, b: dict, where: str) -> None:
+    assert set(a) == set(b), (where, set(a) ^ set(b))
+    for k in a:
+        x, y = a[k], b[k]
+        if isinstance(x, dict):
+            _assert_info_equal(x, y, f"{where}/{k}")
+        elif k.startswith("_") or np.asarray(x).dtype in (bool, object):
+            if k == "final_obs":
+                for u, v in zip(x, y, strict=True):
+                    assert (u is None) == (v is None), where
+                    if u is not None:
+                        np.testing.assert_allclose(u, v, rtol=1e-5, atol=1e-4)
+            else:
+                np.testing.assert_array_equal(x, y, err_msg=f"{where}/{k}")
+        else:
+            np.testing.assert_allclose(x, y, rtol=1e-5, atol=2e-3, err_msg=f"{where}/{k}")
+
+
+def _compare(env_id: str, mode: AutoresetMode, steps: int, n: int = 5, **kwargs) -> dict:
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                       autoreset_mode=mode, **kwargs)
+    ref = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync",
+                       vector_kwargs={"autoreset_mode": mode}, **kwargs)
+    assert isinstance(vec.unwrapped, SlopeTractionVectorEnv)
+    ov, iv = vec.reset(seed=21)
+    orf, irf = ref.reset(seed=21)
+    np.testing.assert_allclose(ov, orf, rtol=1e-5, atol=1e-4)
+    _assert_info_equal(iv, irf, "reset")
+    rng = np.random.default_rng(5)
+    counts = {"terminated": 0, "truncated": 0}
+    for t in range(steps):
+        a = rng.uniform(-1.3, 1.3, (n, 2)).astype(np.float32)
+        rv, rr = vec.step(a), ref.step(a)
+        np.testing.assert_allclose(rv[0], rr[0], rtol=1e-5, atol=1e-4, err_msg=f"obs t={t}")
+        np.testing.assert_allclose(rv[1], rr[1], rtol=1e-5, atol=1e-6, err_msg=f"rew t={t}")
+        np.testing.assert_array_equal(rv[2], rr[2], err_msg=f"terminated t={t}")
+        np.testing.assert_array_equal(rv[3], rr[3], err_msg=f"truncated t={t}")
+        _assert_info_equal(rv[4], rr[4], f"t={t}")
+        counts["terminated"] += int(rv[2].sum())
+        counts["truncated"] += int(rv[3].sum())
+    vec.close()
+    ref.close()
+    return counts
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_vector_env_equals_single_envs_through_truncation(mode):
+    counts = _compare("SlopeTraction-v0", mode, steps=215)
+    assert counts["truncated"] == 5  # every copy crossed the 200-step limit
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_vector_env_equals_single_envs_through_terminations(mode):
+    # leaving the wide variant's safety box terminates here, at copy-dependent times
+    counts = _compare("SlopeTractionWide-v0", mode, steps=120, n=4,
+                      terminate_on_safety_violation=True, slip_mode="steps",
+                      initial_mechanism="random")
+    assert counts["terminated"] >= 4
+
+
+def test_vector_env_attributes_spaces_and_bad_actions():
+    vec = gym.make_vec("SlopeTraction-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    u = vec.unwrapped
+    assert u.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert u.max_episode_steps == 200
+    assert u.single_observation_space == gym.make("SlopeTraction-v0").observation_space
+    assert vec.observation_space.shape == (3, 4) and vec.action_space.shape == (3, 2)
+    for name in ("eccentricity_rate", "hook_height_rate", "eccentricity_range",
+                 "hook_height_range", "safety_eccentricity_range", "safety_hook_height_range"):
+        assert getattr(u, name) == getattr(gym.make("SlopeTraction-v0").unwrapped, name)
+    obs, info = vec.reset(seed=0)
+    assert vec.observation_space.contains(obs)
+    assert set(INFO_KEYS) <= set(info) and info["tractive_effort"].shape == (3,)
+    for bad in (np.zeros((3, 3)), np.zeros((2, 2)), np.full((3, 2), np.nan),
+                np.array([[0, 0], [0, np.inf], [0, 0]])):
+        with pytest.raises(ValueError, match="actions"):
+            vec.step(bad)
+    big = vec.step(np.full((3, 2), 9.0))
+    vec.reset(seed=0)
+    one = vec.step(np.ones((3, 2)))
+    np.testing.assert_array_equal(big[0], one[0])
+    clone = pickle.loads(pickle.dumps(vec.unwrapped))
+    a = np.full((3, 2), 0.25)
+    np.testing.assert_array_equal(clone.step(a)[0], vec.step(a)[0])
+    e_opt, h_opt, t_opt = u.table.optimum(info["slope"], info["slip_ratio"])
+    assert e_opt.shape == (3,)
+
+
+def test_vector_reset_options_apply_to_every_copy():
+    vec = gym.make_vec("SlopeTraction-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    _, info = vec.reset(seed=0, options={"slope": 0.12, "slip_ratio": 0.3})
+    for _ in range(10):
+        _, _, _, _, info = vec.step(np.zeros((4, 2)))
+    np.testing.assert_array_equal(info["slope"], 0.12)
+    np.testing.assert_array_equal(info["slip_ratio"], 0.3)
+
+
+def test_sb3_adapter_steps_and_reports_terminal_observations():
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from slope_env.envs.sb3 import make_sb3_vec_env
+
+    venv = VecMonitor(make_sb3_vec_env("SlopeTraction-v0", num_envs=3, seed=4))
+    obs = venv.reset()
+    assert obs.shape == (3, 4) and obs.dtype == np.float32
+    done_seen = False
+    for t in range(201):
+        obs, rew, dones, infos = venv.step(np.zeros((3, 2), np.float32))
+        assert rew.shape == (3,) and len(infos) == 3
+        assert set(INFO_KEYS) <= set(infos[0])
+        if dones.any():
+            done_seen = True
+            assert t == 199
+            for i in np.flatnonzero(dones):
+                assert infos[i]["TimeLimit.truncated"]
+                assert infos[i]["terminal_observation"].shape == (4,)
+                assert "episode" in infos[i]  # VecMonitor saw the episode end
+    assert done_seen
+    venv.close()
+
+
+def test_sb3_ppo_learns_a_few_steps():
+    from stable_baselines3 import PPO
+
+    from slope_env.envs.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env("SlopeTraction-v0", num_envs=4, seed=0, info_keys=())
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(64)
+    action, _ = model.predict(venv.reset(), deterministic=True)
+    assert action.shape == (4, 2)
