@@ -181,6 +181,8 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self.safety_eccentricity_range = s.safety_eccentricity_range
         self.safety_hook_height_range = s.safety_hook_height_range
         self.weight = s.weight
+        self.slope_range = s.slope_range
+        self.slip_range = s.slip_range
         self._renderer = None
         self._obs_lo = [float(v) for v in s.observation_space.low]
         self._obs_hi = [float(v) for v in s.observation_space.high]

@@ -22,6 +22,7 @@ rebuilt with a :class:`TableCacheWarning`.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import inspect
 import json
@@ -219,7 +220,7 @@ class Interpolator:
         self._lo_col = np.array(self.lo)[:, None]
         self._inv_col = np.array(self.inv)[:, None]
         self._cells_col = np.array(self.cells, dtype=np.float64)[:, None]
-        self._cells_m1_col = (np.array(self.cells, dtype=np.intp) - 1)[:, None]
+        self._cells_top = self._cells_col * (1.0 - 1e-12)
         self._strides_row = np.array(st, dtype=np.intp)
         self._blocks: np.ndarray | None = None
 
@@ -285,15 +286,24 @@ class Interpolator:
         Works in float32 on a copy of the table whose rows hold the four (e, H) corners
         of a cell side by side, so one gather fetches 4 rows instead of 16 (~3x faster).
         """
-        n = len(slope)
-        x = np.empty((4, n))
+        x = np.empty((4, len(slope)))
         x[0], x[1], x[2], x[3] = slope, slip, ecc, hook
         x -= self._lo_col
+        return self.batch4(x, offset, scaled=True)
+
+    def batch4(self, points: np.ndarray, offset: np.ndarray | int = 0,
+               scaled: bool = False) -> np.ndarray:
+        """:meth:`batch` for a ``(4, N)`` array of (slope, slip, e, H) rows.
+
+        ``points`` is not modified unless ``scaled`` (then it must already have had the
+        axis origins subtracted and is used as scratch space).
+        """
+        x = points if scaled else points - self._lo_col
+        n = x.shape[1]
         x *= self._inv_col
         np.maximum(x, 0.0, out=x)
-        np.minimum(x, self._cells_col, out=x)
+        np.minimum(x, self._cells_top, out=x)  # just below the last node: k <= cells - 1
         k = x.astype(np.intp)
-        np.minimum(k, self._cells_m1_col, out=k)
         x -= k
         base = self._strides_row @ k
         if not isinstance(offset, int) or offset:
@@ -590,20 +600,44 @@ def table_key(model_key: str, grid: TableGrid) -> str:
 _CODE_HASHES: dict[str, str] = {}
 
 
-def model_identity(model: Any) -> str:
-    """``model.cache_key`` plus a hash of the model's source code.
+def _module_closure(path: Path) -> list[Path]:
+    """``path`` and the sibling modules it imports (relative imports, transitively)."""
+    seen: dict[Path, None] = {}
+    todo = [path, path.parent / "__init__.py"]
+    while todo:
+        f = todo.pop()
+        if f in seen or not f.is_file():
+            continue
+        seen[f] = None
+        try:
+            tree = ast.parse(f.read_text())
+        except (SyntaxError, UnicodeDecodeError):
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                if node.module:
+                    todo.append(f.parent / (node.module.split(".")[0] + ".py"))
+                else:
+                    todo.extend(f.parent / (a.name + ".py") for a in node.names)
+    return sorted(seen)
 
-    ``cache_key`` covers every parameter and option; the source hash makes a changed
-    solver (same parameters, different numbers) rebuild its tables too.
+
+def model_identity(model: Any) -> str:
+    """``model.cache_key`` plus a hash of the source code that computes it.
+
+    ``cache_key`` covers every parameter and option; the source hash (of the model's
+    module and the sibling modules it imports, e.g. ``slope_env/model/vehicle.py``,
+    ``wheels.py``, ``solver.py``, ``optima.py``) makes a changed solver rebuild its
+    tables too, while editing unrelated files (reports, calibration scripts) does not.
     """
     try:
-        directory = Path(inspect.getfile(type(model))).resolve().parent
+        path = Path(inspect.getfile(type(model))).resolve()
     except (TypeError, OSError):
         return str(model.cache_key)
-    key = str(directory)
+    key = str(path)
     if key not in _CODE_HASHES:
         h = hashlib.sha256()
-        for f in sorted(directory.glob("*.py")):
+        for f in _module_closure(path):
             h.update(f.name.encode())
             h.update(f.read_bytes())
         _CODE_HASHES[key] = h.hexdigest()[:12]

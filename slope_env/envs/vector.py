@@ -82,6 +82,8 @@ class SlopeTractionVectorEnv(VectorEnv):
         self.safety_eccentricity_range = s.safety_eccentricity_range
         self.safety_hook_height_range = s.safety_hook_height_range
         self.weight = s.weight
+        self.slope_range = s.slope_range
+        self.slip_range = s.slip_range
         n = self.num_envs
         self._interp = (s.pool.interpolator if s.pool is not None
                         else s.table.interpolator)  # type: ignore[union-attr]
@@ -93,11 +95,19 @@ class SlopeTractionVectorEnv(VectorEnv):
         self._ph = np.zeros((n, 3))
         self._c = np.zeros(n)
         self._r = np.zeros(n)
-        self.slope = np.zeros(n)
-        self.slip_ratio = np.zeros(n)
+        # rows: slope [rad], slip ratio [-], eccentricity [-], hook height [cm]
+        self._x = np.zeros((4, n))
         self._slip_fixed = np.zeros(n, dtype=bool)
-        self.eccentricity = np.zeros(n)
-        self.hook_height = np.zeros(n)
+        self._any_slip_fixed = False
+        self._rates = np.array([[s.eccentricity_rate], [s.hook_height_rate]])
+        self._mech_lo = np.array([[s.eccentricity_range[0]], [s.hook_height_range[0]]])
+        self._mech_hi = np.array([[s.eccentricity_range[1]], [s.hook_height_range[1]]])
+        self._can_leave_box = (
+            s.eccentricity_range[0] < s.safety_eccentricity_range[0] - 1e-9
+            or s.eccentricity_range[1] > s.safety_eccentricity_range[1] + 1e-9
+            or s.hook_height_range[0] < s.safety_hook_height_range[0] - 1e-9
+            or s.hook_height_range[1] > s.safety_hook_height_range[1] + 1e-9)
+        self._hi_steps = 0  # upper bound of max(steps): skips the block-refill test
         self.position = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.soil_index = np.zeros(n, dtype=np.int64)
@@ -106,6 +116,9 @@ class SlopeTractionVectorEnv(VectorEnv):
         self._prev_done = np.zeros(n, dtype=bool)
         self._mask_true = np.ones(n, dtype=bool)
         self._mask_true.flags.writeable = False
+        self._mask_false = np.zeros(n, dtype=bool)
+        self._mask_false.flags.writeable = False
+        self._ar_block = np.arange(n) * BLOCK
         self._obs_lo = s.observation_space.low.astype(np.float64)
         self._obs_hi = s.observation_space.high.astype(np.float64)
         self._have_state = False
@@ -113,6 +126,26 @@ class SlopeTractionVectorEnv(VectorEnv):
         self._renderer = None
 
     # -- public helpers -----------------------------------------------------------
+    @property
+    def slope(self) -> np.ndarray:
+        """True terrain slope of each copy [rad] (a view of the state)."""
+        return self._x[0]
+
+    @property
+    def slip_ratio(self) -> np.ndarray:
+        """True slip ratio of each copy [-]."""
+        return self._x[1]
+
+    @property
+    def eccentricity(self) -> np.ndarray:
+        """Eccentricity e of each copy [-]."""
+        return self._x[2]
+
+    @property
+    def hook_height(self) -> np.ndarray:
+        """Hook height H of each copy [cm]."""
+        return self._x[3]
+
     @property
     def table(self) -> ResponseTable:
         """The response table (randomised soil: of copy 0's soil; see ``tables``)."""
@@ -155,6 +188,8 @@ class SlopeTractionVectorEnv(VectorEnv):
             if seeds[k] is not None or self._rngs[k] is None:
                 self._rngs[k], _ = seeding.np_random(seeds[k])
         self._reset_envs(idx, check_reset_options(self.setup, options))
+        if mask is None:
+            self._hi_steps = 0
         self._have_state = True
         self._prev_done[idx] = False
         obs, _, _, info = self._evaluate()
@@ -237,6 +272,8 @@ class SlopeTractionVectorEnv(VectorEnv):
         self.__dict__.update(state)
         self._mask_true = np.ones(self.num_envs, dtype=bool)
         self._mask_true.flags.writeable = False
+        self._mask_false = np.zeros(self.num_envs, dtype=bool)
+        self._mask_false.flags.writeable = False
 
     # -- internals ----------------------------------------------------------------
     def _check_actions(self, actions) -> np.ndarray:
@@ -318,34 +355,36 @@ class SlopeTractionVectorEnv(VectorEnv):
         self.position[idx] = 0.0
         self.steps[idx] = 0
         self.slope[idx] = self._slope_at(np.zeros(m), idx)
+        self._any_slip_fixed = bool(self._slip_fixed.any())
         self._nz[idx] = nz
 
     def _advance(self, a: np.ndarray, active: np.ndarray | None) -> None:
         """Apply the actions and move the world one control period (all copies; copies
         about to be reset are overwritten afterwards, but draw nothing)."""
         s = self.setup
-        e = self.eccentricity + a[:, 0] * s.eccentricity_rate
-        np.maximum(e, s.eccentricity_range[0], out=e)
-        np.minimum(e, s.eccentricity_range[1], out=e)
-        h = self.hook_height + a[:, 1] * s.hook_height_rate
-        np.maximum(h, s.hook_height_range[0], out=h)
-        np.minimum(h, s.hook_height_range[1], out=h)
-        self.eccentricity, self.hook_height = e, h
-        self.position = self.position + s.wheel_speed * (1.0 - self.slip_ratio) * (
-            _core.CONTROL_PERIOD)
-        k = self.steps % BLOCK
-        refill = (k == 0) & (self.steps > 0)
-        if active is not None:
-            refill &= active
-        if refill.any():
+        x = self._x
+        slip = x[1].copy()
+        mech = x[2:]
+        mech += a.T * self._rates
+        np.maximum(mech, self._mech_lo, out=mech)
+        np.minimum(mech, self._mech_hi, out=mech)
+        self.position += s.wheel_speed * _core.CONTROL_PERIOD * (1.0 - slip)
+        steps = self.steps
+        if self._hi_steps >= BLOCK:
+            k = steps % BLOCK
+            refill = (k == 0) & (steps > 0)
+            if active is not None:
+                refill &= active
             for j in np.flatnonzero(refill):
                 self._blocks[j] = _core.make_block(
                     *_core.draw_block(self._rngs[j]))  # type: ignore[arg-type]
-        rows = self._blocks[self._ar, k]
-        self.steps = self.steps + 1
-        self.slope = self._slope_at(self.position)
+        else:
+            k = steps
+        rows = np.take(self._blocks.reshape(-1, COLS), self._ar_block + k, axis=0)
+        steps += 1
+        self._hi_steps += 1
+        x[0] = self._slope_at(self.position)
         lo, hi = s.slip_range
-        slip = self.slip_ratio
         if s.slip_mode == "ou":
             new = slip + _core.OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * rows[:, 2]
             new = np.where(new > hi, 2.0 * hi - new, new)
@@ -356,33 +395,39 @@ class SlopeTractionVectorEnv(VectorEnv):
             new = np.where(rows[:, 3] < _core.STEP_JUMP_PROB, lo + (hi - lo) * rows[:, 4], slip)
         else:
             new = slip
-        self.slip_ratio = np.where(self._slip_fixed, slip, new)
+        x[1] = np.where(self._slip_fixed, slip, new) if self._any_slip_fixed else new
         self._nz = rows[:, :2]
 
     def _evaluate(self):
         """Interpolate (or solve) at every copy's state: obs, reward, terminated, info."""
         s = self.setup
-        slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
-        v = self._interp.batch(slope, slip, e, h, self._offset if s.pool is not None else 0)
+        state = self._x.copy()  # the info arrays must not change with later steps
+        slope, slip, e, h = state
+        v = self._interp.batch4(state, self._offset if s.pool is not None else 0)
         wf, wr = v[CH["front_load"]], v[CH["rear_load"]]
         feasible = (v[CH["feasible"]] > 0.5) & (wf > 0.0) & (wr > 0.0)
         if s.exact:
             feasible = self._solve_exact(v, feasible)
         td, to = v[CH["tractive_effort"]], v[CH["T_D_opt"]]
-        sel, seh = s.safety_eccentricity_range
-        shl, shh = s.safety_hook_height_range
-        outside = (e < sel - 1e-9) | (e > seh + 1e-9) | (h < shl - 1e-9) | (h > shh + 1e-9)
         infeasible = ~feasible
-        cost = (outside | infeasible).astype(np.float64)
+        if self._can_leave_box:
+            sel, seh = s.safety_eccentricity_range
+            shl, shh = s.safety_hook_height_range
+            outside = (e < sel - 1e-9) | (e > seh + 1e-9) | (h < shl - 1e-9) | (
+                h > shh + 1e-9)
+            cost = (outside | infeasible).astype(np.float64)
+        else:
+            outside = self._mask_false
+            cost = infeasible.astype(np.float64)
         reward = td / s.weight
-        if s.safety_penalty:
+        if s.safety_penalty and self._can_leave_box:
             reward -= s.safety_penalty * outside
         info: dict[str, Any] = {
             "tractive_effort": td, "e_opt": v[CH["e_opt"]], "H_opt": v[CH["H_opt"]],
             "T_D_opt": to, "regret": to - td, "front_load": wf, "rear_load": wr,
             "front_sinkage": v[CH["front_sinkage"]], "rear_sinkage": v[CH["rear_sinkage"]],
-            "front_skid": v[CH["front_skid"]], "cost": cost, "slope": slope.copy(),
-            "slip_ratio": slip.copy(), "eccentricity": e.copy(), "hook_height": h.copy(),
+            "front_skid": v[CH["front_skid"]], "cost": cost, "slope": slope,
+            "slip_ratio": slip, "eccentricity": e, "hook_height": h,
         }
         mask = self._mask_true
         for key in INFO_KEYS:
@@ -406,17 +451,13 @@ class SlopeTractionVectorEnv(VectorEnv):
             m += s.clinometer_noise * self._nz[:, 0]
         np.maximum(m, self._obs_lo[0], out=m)
         np.minimum(m, self._obs_hi[0], out=m)
-        obs = np.empty((self.num_envs, 4), dtype=np.float32)
+        obs = state.T.astype(np.float32, order="C")
         obs[:, 0] = m
         if s.slip_noise:
             ms = slip + s.slip_noise * self._nz[:, 1]
             np.maximum(ms, 0.0, out=ms)
             np.minimum(ms, 1.0, out=ms)
             obs[:, 1] = ms
-        else:
-            obs[:, 1] = slip
-        obs[:, 2] = e
-        obs[:, 3] = h
         self._last = dict(info, inclination=v[CH["inclination"]], measured_slope=m)
         return obs, reward, terminated, info
 
