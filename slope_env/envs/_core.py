@@ -5,11 +5,12 @@ the vector env (:mod:`.vector`) with numpy arrays; both take their constants and
 random-draw layout from here, so that a vector env and N single envs with the same
 seeds produce the same episodes (tested).
 
-Random draws: every ``reset`` makes exactly two calls on the env's generator,
-``random(HEADER + BLOCK * N_UNIFORM)`` and ``standard_normal(2 + BLOCK * N_NORMAL)``,
-and every further ``BLOCK`` steps two more (``draw_block``). The header holds the
-terrain profile, the initial slip, the soil index and the initial mechanism; the block
-holds one row of per-step noise per step.
+Random draws: every ``reset`` makes exactly one call on the env's generator,
+``random(HEADER)``: the terrain profile, the initial slip, the soil index, the initial
+mechanism and a 64-bit episode key. The per-step noise is a pure function of
+(episode key, step, stream) -- SplitMix64 of a counter, Box-Muller for normals -- so a
+vector env computes every copy's noise in a few array operations, without a Python loop
+over per-copy generators, and still reproduces single envs exactly.
 """
 
 from __future__ import annotations
@@ -41,40 +42,80 @@ INITIAL_MECHANISMS = ("zero", "random")
 
 # ---- random-draw layout -------------------------------------------------------------
 HEADER = 16
-BLOCK = 256
-N_NORMAL = 3  # clinometer noise, slip-meter noise, slip innovation
-N_UNIFORM = 2  # "steps" mode: jump test, new level
-COLS = N_NORMAL + N_UNIFORM
-H_AMP, H_WAVE, H_PHASE, H_SLIP0, H_SOIL, H_E0, H_H0 = (
-    slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12)
+H_AMP, H_WAVE, H_PHASE, H_SLIP0, H_SOIL, H_E0, H_H0, H_KEY_HI, H_KEY_LO = (
+    slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12, 13, 14)
+# Noise streams: counter c = STREAMS * step + stream.
+STREAMS = 4
+# stream S_PAIR: (clinometer noise, OU slip innovation); S_METER: slip-meter noise (first
+# of the pair); S_JUMP, S_LEVEL: the "steps" slip process's uniforms.
+S_PAIR, S_METER, S_JUMP, S_LEVEL = 0, 1, 2, 3
+
+_MASK = 0xFFFFFFFFFFFFFFFF
+_GOLDEN, _M1, _M2 = 0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
+_TWO_PI = 2.0 * math.pi
+_2_32, _2_53 = 2.0 ** -32, 2.0 ** -53
+
+
+def episode_key(u_hi: float, u_lo: float) -> int:
+    """The 64-bit noise key of an episode, from two header uniforms."""
+    return (int(u_hi * 4294967296.0) << 32) | int(u_lo * 4294967296.0)
+
+
+def _hash(key: int, counter: int) -> int:
+    """SplitMix64: the ``counter``-th output of the generator seeded with ``key``."""
+    z = (key + counter * _GOLDEN) & _MASK
+    z = ((z ^ (z >> 30)) * _M1) & _MASK
+    z = ((z ^ (z >> 27)) * _M2) & _MASK
+    return z ^ (z >> 31)
+
+
+def normal_pair(key: int, counter: int) -> tuple[float, float]:
+    """Two independent standard normals (Box-Muller on the two 32-bit halves)."""
+    h = _hash(key, counter)
+    r = math.sqrt(-2.0 * math.log(((h >> 32) + 0.5) * _2_32))
+    a = _TWO_PI * ((h & 0xFFFFFFFF) * _2_32)
+    return r * math.cos(a), r * math.sin(a)
+
+
+def uniform(key: int, counter: int) -> float:
+    """A uniform in [0, 1) (53 bits)."""
+    return (_hash(key, counter) >> 11) * _2_53
+
+
+def episode_keys(u_hi: np.ndarray, u_lo: np.ndarray) -> np.ndarray:
+    """:func:`episode_key` for arrays (uint64)."""
+    hi = (u_hi * 4294967296.0).astype(np.uint64)
+    lo = (u_lo * 4294967296.0).astype(np.uint64)
+    return (hi << np.uint64(32)) | lo
+
+
+def _hash_array(key: np.ndarray, counter: np.ndarray) -> np.ndarray:
+    z = key + counter.astype(np.uint64) * np.uint64(_GOLDEN)  # uint64 arithmetic wraps
+    z ^= z >> np.uint64(30)
+    z *= np.uint64(_M1)
+    z ^= z >> np.uint64(27)
+    z *= np.uint64(_M2)
+    z ^= z >> np.uint64(31)
+    return z
+
+
+def normal_pairs(key: np.ndarray, counter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`normal_pair` for arrays."""
+    h = _hash_array(key, counter)
+    r = np.sqrt(-2.0 * np.log(((h >> np.uint64(32)).astype(np.float64) + 0.5) * _2_32))
+    a = _TWO_PI * ((h & np.uint64(0xFFFFFFFF)).astype(np.float64) * _2_32)
+    return r * np.cos(a), r * np.sin(a)
+
+
+def uniforms(key: np.ndarray, counter: np.ndarray) -> np.ndarray:
+    """:func:`uniform` for arrays."""
+    return (_hash_array(key, counter) >> np.uint64(11)).astype(np.float64) * _2_53
+
 
 #: The float keys of ``info`` (see the env docstring), in order.
 INFO_KEYS = ("tractive_effort", "e_opt", "H_opt", "T_D_opt", "regret", "front_load",
              "rear_load", "front_sinkage", "rear_sinkage", "front_skid", "cost", "slope",
              "slip_ratio", "eccentricity", "hook_height")
-
-def draw_episode(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(header uniforms, per-step normals ``(BLOCK * N_NORMAL,)``, per-step uniforms
-    ``(BLOCK * N_UNIFORM,)``, the reset's two noise normals) -- see the module doc."""
-    u = rng.random(HEADER + BLOCK * N_UNIFORM)
-    z = rng.standard_normal(2 + BLOCK * N_NORMAL)
-    return u[:HEADER], z[2:], u[HEADER:], z[:2]  # type: ignore[return-value]
-
-
-def draw_block(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """The next ``BLOCK`` steps' noise: (normals, uniforms)."""
-    u = rng.random(BLOCK * N_UNIFORM)
-    z = rng.standard_normal(BLOCK * N_NORMAL)
-    return z, u
-
-
-def make_block(z: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Rows ``(..., BLOCK, COLS)``: columns z_clinometer, z_slip_meter, z_slip, u_jump,
-    u_level."""
-    lead = z.shape[:-1]
-    return np.concatenate((z.reshape(lead + (BLOCK, N_NORMAL)),
-                           u.reshape(lead + (BLOCK, N_UNIFORM))), axis=-1)
-
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
     try:

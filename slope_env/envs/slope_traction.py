@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _core
-from ._core import BLOCK, Setup, check_reset_options, make_setup
+from ._core import Setup, check_reset_options, make_setup
 from .table import CH, MODEL_CHANNELS, ResponseTable
 
 __all__ = ["SlopeTractionEnv"]
@@ -192,6 +192,9 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
                         else s.table.interpolator)  # type: ignore[union-attr]
         self._last: dict[str, Any] | None = None
         self._have_state = False
+        self._need_pair = s.clinometer_noise > 0 or s.slip_mode == "ou"
+        self._key = 0
+        self._pair = (0.0, 0.0)
 
     # -- public helpers -----------------------------------------------------------
     @property
@@ -214,8 +217,8 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         s = self.setup
         opts = check_reset_options(s, options)
-        hdr, z, u, nz = _core.draw_episode(self.np_random)
-        self._block = _core.make_block(z, u).tolist()
+        hdr = self.np_random.random(_core.HEADER)
+        self._key = _core.episode_key(float(hdr[_core.H_KEY_HI]), float(hdr[_core.H_KEY_LO]))
         raw = 0.2 + 0.8 * hdr[_core.H_AMP]
         amp = (raw / raw.sum()).tolist()
         wl_lo, wl_hi = s.terrain_wavelength
@@ -249,7 +252,8 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self.steps = 0
         self.slope = self._slope_at(0.0)
         self._have_state = True
-        obs, _, _, info = self._evaluate(float(nz[0]), float(nz[1]))
+        self._draw_pair()
+        obs, _, _, info = self._evaluate()
         if s.pool is not None:
             info["soil_index"] = self._soil
         return obs, info
@@ -268,15 +272,12 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self.hook_height = hlo if h < hlo else (hhi if h > hhi else h)
         # The vehicle advances V * dt (eq (2)) over the terrain, the slip evolves.
         self.position += s.wheel_speed * (1.0 - self.slip_ratio) * _core.CONTROL_PERIOD
-        k = self.steps % BLOCK
-        if k == 0 and self.steps > 0:
-            self._block = _core.make_block(*_core.draw_block(self.np_random)).tolist()
-        z0, z1, z2, u3, u4 = self._block[k]
         self.steps += 1
+        self._draw_pair()
         self.slope = self._slope_at(self.position)
         if not self._slip_fixed:
-            self.slip_ratio = self._next_slip(self.slip_ratio, z2, u3, u4)
-        obs, reward, terminated, info = self._evaluate(z0, z1)
+            self.slip_ratio = self._next_slip(self.slip_ratio)
+        obs, reward, terminated, info = self._evaluate()
         if s.pool is not None:
             info["soil_index"] = self._soil
         return obs, reward, terminated, False, info
@@ -325,22 +326,29 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         return c + r * (a0 * math.sin(k0 * x + p0) + a1 * math.sin(k1 * x + p1)
                         + a2 * math.sin(k2 * x + p2))
 
-    def _next_slip(self, slip: float, z: float, u_jump: float, u_level: float) -> float:
+    def _draw_pair(self) -> None:
+        """This step's (clinometer, slip innovation) standard normals."""
+        if self._need_pair:
+            self._pair = _core.normal_pair(self._key, _core.STREAMS * self.steps + _core.S_PAIR)
+
+    def _next_slip(self, slip: float) -> float:
         s = self.setup
         lo, hi = s.slip_range
         mode = s.slip_mode
+        c = _core.STREAMS * self.steps
         if mode == "ou":
+            z = self._pair[1]
             slip = slip + _core.OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * z
             if slip > hi:
                 slip = 2.0 * hi - slip
             if slip < lo:
                 slip = 2.0 * lo - slip
             return lo if slip < lo else (hi if slip > hi else slip)
-        if mode == "steps" and u_jump < _core.STEP_JUMP_PROB:
-            return lo + (hi - lo) * u_level
+        if mode == "steps" and _core.uniform(self._key, c + _core.S_JUMP) < _core.STEP_JUMP_PROB:
+            return lo + (hi - lo) * _core.uniform(self._key, c + _core.S_LEVEL)
         return slip
 
-    def _evaluate(self, z_clino: float, z_slip: float):
+    def _evaluate(self):
         """Interpolate (or solve) at the current state: obs, reward, terminated, info."""
         s = self.setup
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
@@ -377,11 +385,15 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
                 if s.terminate_on_safety_violation:
                     terminated = True
                     info["termination_reason"] = "safety_limit"
-        m = slope + v[_INCL] + s.clinometer_noise * z_clino
+        m = slope + v[_INCL] + s.clinometer_noise * self._pair[0]
         m = self._obs_lo[0] if m < self._obs_lo[0] else (self._obs_hi[0] if m > self._obs_hi[0]
                                                          else m)
-        ms = slip + s.slip_noise * z_slip
-        ms = 0.0 if ms < 0.0 else (1.0 if ms > 1.0 else ms)
+        if s.slip_noise:
+            ms = slip + s.slip_noise * _core.normal_pair(
+                self._key, _core.STREAMS * self.steps + _core.S_METER)[0]
+            ms = 0.0 if ms < 0.0 else (1.0 if ms > 1.0 else ms)
+        else:
+            ms = slip
         obs = np.array((m, ms, e, h), dtype=np.float32)
         self._last = {"info": info, "inclination": v[_INCL], "measured_slope": m}
         return obs, reward, terminated, info

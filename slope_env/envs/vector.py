@@ -13,12 +13,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _core
 from ._core import (
-    BLOCK,
-    COLS,
-    HEADER,
     INFO_KEYS,
-    N_NORMAL,
-    N_UNIFORM,
     Setup,
     check_reset_options,
     make_setup,
@@ -89,7 +84,9 @@ class SlopeTractionVectorEnv(VectorEnv):
                         else s.table.interpolator)  # type: ignore[union-attr]
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._ar = np.arange(n)
-        self._blocks = np.zeros((n, BLOCK, COLS))
+        self._key = np.zeros(n, dtype=np.uint64)
+        self._need_pair = s.clinometer_noise > 0 or s.slip_mode == "ou"
+        self._pair = (np.zeros(n), np.zeros(n))
         self._amp = np.zeros((n, 3))
         self._kw = np.zeros((n, 3))
         self._ph = np.zeros((n, 3))
@@ -107,18 +104,15 @@ class SlopeTractionVectorEnv(VectorEnv):
             or s.eccentricity_range[1] > s.safety_eccentricity_range[1] + 1e-9
             or s.hook_height_range[0] < s.safety_hook_height_range[0] - 1e-9
             or s.hook_height_range[1] > s.safety_hook_height_range[1] + 1e-9)
-        self._hi_steps = 0  # upper bound of max(steps): skips the block-refill test
         self.position = np.zeros(n)
         self.steps = np.zeros(n, dtype=np.int64)
         self.soil_index = np.zeros(n, dtype=np.int64)
         self._offset = np.zeros(n, dtype=np.intp)
-        self._nz = np.zeros((n, 2))
         self._prev_done = np.zeros(n, dtype=bool)
         self._mask_true = np.ones(n, dtype=bool)
         self._mask_true.flags.writeable = False
         self._mask_false = np.zeros(n, dtype=bool)
         self._mask_false.flags.writeable = False
-        self._ar_block = np.arange(n) * BLOCK
         self._obs_lo = s.observation_space.low.astype(np.float64)
         self._obs_hi = s.observation_space.high.astype(np.float64)
         self._have_state = False
@@ -188,8 +182,6 @@ class SlopeTractionVectorEnv(VectorEnv):
             if seeds[k] is not None or self._rngs[k] is None:
                 self._rngs[k], _ = seeding.np_random(seeds[k])
         self._reset_envs(idx, check_reset_options(self.setup, options))
-        if mask is None:
-            self._hi_steps = 0
         self._have_state = True
         self._prev_done[idx] = False
         obs, _, _, info = self._evaluate()
@@ -306,17 +298,14 @@ class SlopeTractionVectorEnv(VectorEnv):
     def _reset_envs(self, idx: np.ndarray, opts: dict[str, float]) -> None:
         s = self.setup
         m = len(idx)
-        hdr = np.empty((m, HEADER))
-        zs = np.empty((m, BLOCK * N_NORMAL))
-        us = np.empty((m, BLOCK * N_UNIFORM))
-        nz = np.empty((m, 2))
+        hdr = np.empty((m, _core.HEADER))
         for j, k in enumerate(idx):
             rng = self._rngs[k]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[k] = rng
-            hdr[j], zs[j], us[j], nz[j] = _core.draw_episode(rng)
-        self._blocks[idx] = _core.make_block(zs, us)
+            hdr[j] = rng.random(_core.HEADER)
+        self._key[idx] = _core.episode_keys(hdr[:, _core.H_KEY_HI], hdr[:, _core.H_KEY_LO])
         raw = 0.2 + 0.8 * hdr[:, _core.H_AMP]
         self._amp[idx] = raw / raw.sum(axis=1, keepdims=True)
         wl_lo, wl_hi = s.terrain_wavelength
@@ -356,7 +345,9 @@ class SlopeTractionVectorEnv(VectorEnv):
         self.steps[idx] = 0
         self.slope[idx] = self._slope_at(np.zeros(m), idx)
         self._any_slip_fixed = bool(self._slip_fixed.any())
-        self._nz[idx] = nz
+        if self._need_pair:
+            za, zb = _core.normal_pairs(self._key[idx], np.full(m, _core.S_PAIR))
+            self._pair[0][idx], self._pair[1][idx] = za, zb
 
     def _advance(self, a: np.ndarray, active: np.ndarray | None) -> None:
         """Apply the actions and move the world one control period (all copies; copies
@@ -370,33 +361,26 @@ class SlopeTractionVectorEnv(VectorEnv):
         np.minimum(mech, self._mech_hi, out=mech)
         self.position += s.wheel_speed * _core.CONTROL_PERIOD * (1.0 - slip)
         steps = self.steps
-        if self._hi_steps >= BLOCK:
-            k = steps % BLOCK
-            refill = (k == 0) & (steps > 0)
-            if active is not None:
-                refill &= active
-            for j in np.flatnonzero(refill):
-                self._blocks[j] = _core.make_block(
-                    *_core.draw_block(self._rngs[j]))  # type: ignore[arg-type]
-        else:
-            k = steps
-        rows = np.take(self._blocks.reshape(-1, COLS), self._ar_block + k, axis=0)
         steps += 1
-        self._hi_steps += 1
+        counter = steps * _core.STREAMS
         x[0] = self._slope_at(self.position)
         lo, hi = s.slip_range
+        if self._need_pair:
+            self._pair = _core.normal_pairs(self._key, counter + _core.S_PAIR)
         if s.slip_mode == "ou":
-            new = slip + _core.OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * rows[:, 2]
+            z = self._pair[1]
+            new = slip + _core.OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * z
             new = np.where(new > hi, 2.0 * hi - new, new)
             new = np.where(new < lo, 2.0 * lo - new, new)
             np.maximum(new, lo, out=new)
             np.minimum(new, hi, out=new)
         elif s.slip_mode == "steps":
-            new = np.where(rows[:, 3] < _core.STEP_JUMP_PROB, lo + (hi - lo) * rows[:, 4], slip)
+            jump = _core.uniforms(self._key, counter + _core.S_JUMP) < _core.STEP_JUMP_PROB
+            level = lo + (hi - lo) * _core.uniforms(self._key, counter + _core.S_LEVEL)
+            new = np.where(jump, level, slip)
         else:
             new = slip
         x[1] = np.where(self._slip_fixed, slip, new) if self._any_slip_fixed else new
-        self._nz = rows[:, :2]
 
     def _evaluate(self):
         """Interpolate (or solve) at every copy's state: obs, reward, terminated, info."""
@@ -448,13 +432,14 @@ class SlopeTractionVectorEnv(VectorEnv):
             info["_termination_reason"] = terminated.copy()
         m = slope + v[CH["inclination"]]
         if s.clinometer_noise:
-            m += s.clinometer_noise * self._nz[:, 0]
+            m += s.clinometer_noise * self._pair[0]
         np.maximum(m, self._obs_lo[0], out=m)
         np.minimum(m, self._obs_hi[0], out=m)
         obs = state.T.astype(np.float32, order="C")
         obs[:, 0] = m
         if s.slip_noise:
-            ms = slip + s.slip_noise * self._nz[:, 1]
+            ms = slip + s.slip_noise * _core.normal_pairs(
+                self._key, self.steps * _core.STREAMS + _core.S_METER)[0]
             np.maximum(ms, 0.0, out=ms)
             np.minimum(ms, 1.0, out=ms)
             obs[:, 1] = ms
