@@ -1,0 +1,182 @@
+"""A slow, scalar reference solution of the same model, for tests and benchmarks.
+
+Written independently of the vectorised path: adaptive quadrature
+(:func:`scipy.integrate.quad`, split at the shear-state changes) of the stress
+distributions instead of fixed Gauss–Legendre rules, a bracketed root (brentq) for the
+angle θ_q of the shear reversal, and MINPACK's hybrid method for the four equations of
+one operating point instead of the batched Newton iteration. Only the stress laws
+themselves are shared (``wheels``' pointwise functions). About 0.2 s per point.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import brentq, fsolve
+
+from .vehicle import TractionModel, resultant_angle
+from .wheels import (
+    _loading_stress,
+    _rebound_stress,
+    compaction_resistance,
+    loading_modulus,
+    rebound_angle,
+    slippage_driven,
+    slippage_towed,
+    speed_factor,
+    unloading_modulus,
+)
+
+__all__ = ["reference_solve"]
+
+_Q = {"epsabs": 1e-10, "epsrel": 1e-10, "limit": 100}
+
+
+def _xi(model: TractionModel, soil, theta_f, peripheral, speed):
+    o = model.options
+    if o.penetration_speed == "plate":
+        return 1.0
+    vp = o.penetration_speed_factor * (speed if o.penetration_speed == "fraction"
+                                       else peripheral * math.sin(theta_f))
+    return float(speed_factor(soil, vp))
+
+
+def _rear(model: TractionModel, theta_f, slip):
+    v, s, o = model.vehicle, model.rear_soil, model.options
+    R, B = v.rear_radius, v.rear_width
+    xi = _xi(model, s, theta_f, v.rear_peripheral_speed, v.rear_peripheral_speed * (1 - slip))
+    kl, ku = loading_modulus(s, B), unloading_modulus(s, B)
+    s0 = R * (1 - math.cos(theta_f))
+    sm = xi * kl * s0**s.n
+    tr = float(rebound_angle(sm, s, B, R, s0, o))
+
+    def sigma(t):
+        return float(_loading_stress(t, theta_f, xi, kl, s.n, R) if t >= 0
+                     else _rebound_stress(t, sm, ku, s.n_r, R))
+
+    def tau(t):
+        j = float(slippage_driven(t, theta_f, slip, R))
+        return (s.m_c + s.m_f * sigma(t)) * (1 - math.exp(-s.a * j))
+
+    vert = sum(quad(lambda t: sigma(t) * math.cos(t) + tau(t) * math.sin(t), a, b, **_Q)[0]
+               for a, b in ((-tr, 0.0), (0.0, theta_f)))
+    torq = sum(quad(tau, a, b, **_Q)[0] for a, b in ((-tr, 0.0), (0.0, theta_f)))
+    j_exit = abs(float(slippage_driven(-tr, theta_f, slip, R)))
+    return {"vertical": 2 * B * R * vert, "torque": 2 * B * R * R * torq, "xi": xi,
+            "theta_r": tr, "j_exit": j_exit, "length": R * (math.sin(theta_f) + math.sin(tr)),
+            "sigma_m": sm}
+
+
+def _front(model: TractionModel, theta_f, skid, slip):
+    v, s, o = model.vehicle, model.front_soil, model.options
+    R, B = v.front_radius, v.front_width
+    speed = v.rear_peripheral_speed * (1 - slip)
+    xi = _xi(model, s, theta_f, speed * (1 + skid), speed)
+    kl, ku = loading_modulus(s, B), unloading_modulus(s, B)
+    s0 = R * (1 - math.cos(theta_f))
+    sm = xi * kl * s0**s.n
+    tr = float(rebound_angle(sm, s, B, R, s0, o))
+
+    def sigma(t):
+        return float(_loading_stress(t, theta_f, xi, kl, s.n, R) if t >= 0
+                     else _rebound_stress(t, sm, ku, s.n_r, R))
+
+    def j(t):
+        return float(slippage_towed(t, theta_f, skid, R))
+
+    tp = math.acos(1 + skid) if 1 + skid > math.cos(theta_f) else theta_f
+    jp = j(tp)
+    taup = (s.m_c + s.m_f * sigma(tp)) * (1 - math.exp(-s.a * max(jp, 0.0)))
+    jq = jp - (taup / s.k_0) ** (1 / s.n_0)
+    if j(-tr) >= jq:
+        tq = -tr
+    else:
+        tq = brentq(lambda t: j(t) - jq, -tr, tp, xtol=1e-15) if tp > -tr else tp
+
+    def tau(t):
+        jj = j(t)
+        strength = s.m_c + s.m_f * sigma(t)
+        if t >= tp:
+            return strength * (1 - math.exp(-s.a * max(jj, 0.0)))
+        if t >= tq:
+            return taup - s.k_0 * max(jp - jj, 0.0) ** s.n_0
+        return -strength * (1 - math.exp(-s.a * max(jq - jj, 0.0)))
+
+    pts = sorted({-tr, 0.0, min(max(tq, -tr), tp), tp, theta_f})
+    segs = [(a, b) for a, b in zip(pts[:-1], pts[1:], strict=True) if b > a]
+    vert = sum(quad(lambda t: sigma(t) * math.cos(t) + tau(t) * math.sin(t), a, b, **_Q)[0]
+               for a, b in segs)
+    torq = sum(quad(tau, a, b, **_Q)[0] for a, b in segs)
+    j_exit = abs(j(-tr))
+    return {"vertical": 2 * B * R * vert, "torque": 2 * B * R * R * torq, "xi": xi,
+            "theta_r": tr, "j_exit": j_exit, "length": R * (math.sin(theta_f) + math.sin(tr)),
+            "sigma_m": sm}
+
+
+def _slip_sinkage(model, piece, load, soil, width):
+    o = model.options
+    if o.slip_sinkage == "none":
+        return 0.0
+    p = (load / (2 * width * piece["length"]) if o.slip_sinkage_pressure == "mean"
+         else piece["sigma_m"])
+    return soil.c_0 * (o.slip_sinkage_pressure_scale * p) ** soil.c_1 * piece["j_exit"] ** soil.c_2
+
+
+def reference_solve(model: TractionModel, slope: float, eccentricity: float,
+                    hook_height: float, slip_ratio: float) -> dict:
+    """T_D and the state at one operating point, by the slow scalar path.
+
+    The four equations (each wheel pair's vertical balance, Q_fb = 0, eq (7)) are
+    solved by MINPACK's hybrid method (:func:`scipy.optimize.fsolve`) on adaptive
+    quadratures, from a static initial guess of its own.
+    """
+    v = model.vehicle
+    W, D, hg = v.weight, v.wheelbase, v.cg_height
+    beta, e, h, slip = map(float, (slope, eccentricity, hook_height, slip_ratio))
+
+    def state(x):
+        th_r, th_f, skid, w_r = map(float, x)
+        rear = _rear(model, th_r, slip)
+        front = _front(model, th_f, skid, slip)
+        w_f = W * math.cos(beta) - w_r                                               # (6)
+        s_r = v.rear_radius * (1 - math.cos(th_r)) + _slip_sinkage(
+            model, rear, w_r, model.rear_soil, v.rear_width)
+        s_f = v.front_radius * (1 - math.cos(th_f)) + _slip_sinkage(
+            model, front, w_f, model.front_soil, v.front_width)
+        l_r = float(compaction_resistance(s_r, model.rear_soil, v.rear_width, rear["xi"]))
+        l_f = float(compaction_resistance(s_f, model.front_soil, v.front_width, front["xi"]))
+        q = rear["torque"]
+        th_red = float(resultant_angle(w_r, l_r, q, v.rear_radius, iterations=30))
+        t_d = q / v.rear_radius * math.cos(th_red) - l_r - l_f - W * math.sin(beta)   # (5)
+        th_t = math.asin(((v.front_radius - s_f) - (v.rear_radius - s_r)) / D)
+        ct, st = math.cos(th_t), math.sin(th_t)
+        arm = D / 2 - (e * D + hg * math.tan(th_t))
+        m7 = (w_f * D * ct + l_f * D * st - W * math.cos(beta) * arm * ct + h * t_d * ct
+              - (v.hitch_distance - D / 2) * t_d * st
+              + W * math.sin(beta) * (hg / ct + arm * st))                            # (7)
+        res = [(rear["vertical"] - w_r) / W, (front["vertical"] - w_f) / W,
+               front["torque"] / (W * v.front_radius), m7 / (W * D)]
+        out = {"tractive_effort": t_d, "rear_load": w_r, "front_load": w_f,
+               "rear_sinkage": s_r, "front_sinkage": s_f, "front_skid": skid,
+               "inclination": th_t, "driving_force": q / v.rear_radius,
+               "rear_compaction": l_r, "front_compaction": l_f}
+        return res, out
+
+    # static guess: loads from eq (7) with T_D = 0, θ_t = 0; sinkage from the plate law
+    w_f0 = W * math.cos(beta) * (0.5 - e) - W * math.sin(beta) * hg / D
+    w_r0 = W * math.cos(beta) - w_f0
+    guess = []
+    for load, soil, width, radius in ((w_r0, model.rear_soil, v.rear_width, v.rear_radius),
+                                      (w_f0, model.front_soil, v.front_width, v.front_radius)):
+        k = loading_modulus(soil, width)
+        s0 = (load / (1.5 * width * k * math.sqrt(2 * radius))) ** (1 / (soil.n + 0.5))
+        guess.append(math.acos(max(1 - s0 / radius, 0.2)))
+    x0 = [guess[0], guess[1], 0.6 * (math.cos(guess[1]) - 1), w_r0]
+    x, info, ier, msg = fsolve(lambda x: state(x)[0], x0, full_output=True, xtol=1e-12)
+    res, out = state(x)
+    if ier != 1 or max(abs(r) for r in res) > 1e-8:
+        raise RuntimeError(f"reference solve failed at {(beta, e, h, slip)}: {msg}")
+    out["residual"] = max(abs(r) for r in res)
+    return {k: float(np.asarray(val)) for k, val in out.items()}

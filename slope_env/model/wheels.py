@@ -1,0 +1,296 @@
+"""Stress distributions and axle forces of the driven rear and the towed front wheel.
+
+Plain functions on numpy arrays (any broadcastable shape); units N, cm, rad (see
+:mod:`slope_env.model.parameters`). Angles θ are central angles measured from the
+bottom point of the rim (normal to the terrain), positive forward; the contact runs
+from the exit angle −θ_r behind the bottom to the entry angle θ_f ahead of it.
+
+Every integral is a fixed-order Gauss–Legendre rule, vectorised over points and nodes
+(the node axis is the last axis). Integrable endpoint singularities (z^n at the entry,
+(1 − cos θ)^n_r at the bottom) are removed by the substitutions θ = θ_f (1 − u²) and
+θ = −θ_r u², so the rules converge fast.
+
+Each axle carries two identical wheels: the factor 2 of eqs (10), (16)–(18).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .parameters import ModelOptions, SoilParams
+
+__all__ = [
+    "WheelForces",
+    "gauss_legendre",
+    "speed_factor",
+    "loading_modulus",
+    "unloading_modulus",
+    "rebound_angle",
+    "slippage_driven",
+    "slippage_towed",
+    "driven_wheel",
+    "towed_wheel",
+    "compaction_resistance",
+    "slip_sinkage",
+]
+
+
+@lru_cache(maxsize=16)
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights of the n-point Gauss–Legendre rule on [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return (x + 1.0) / 2.0, w / 2.0
+
+
+def loading_modulus(soil: SoilParams, width: float) -> float:
+    """k_c / B + k_φ of the plate loading law σ = ξ (k_c/B + k_φ) z^n, N/cm^(n+2)."""
+    return soil.k_c / width + soil.k_phi
+
+
+def unloading_modulus(soil: SoilParams, width: float) -> float:
+    """k_cr / B + k_φr of the unloading law, N/cm^(n_r+2)."""
+    return soil.k_cr / width + soil.k_phir
+
+
+def speed_factor(soil: SoilParams, penetration_speed: np.ndarray | float) -> np.ndarray:
+    """ξ = (1 + λ V_p^κ) / (1 + λ V_0^κ) under eq (18); V_p in cm/s."""
+    vp = np.asarray(penetration_speed, dtype=float)
+    return (1.0 + soil.lam * vp**soil.kappa) / (1.0 + soil.lam * soil.V_0**soil.kappa)
+
+
+def rebound_angle(sigma_max, soil: SoilParams, width: float, radius: float,
+                  sinkage, options: ModelOptions) -> np.ndarray:
+    """Exit angle θ_r where the rebounding soil leaves the rim.
+
+    The unloading law σ = σ_m − (k_cr/B + k_φr)(s − z)^n_r reaches zero at an elastic
+    rebound h_e = (σ_m / k_u)^(1/n_r) (capped at the sinkage); the rim rises by h_e
+    at R (1 − cos θ_r) = h_e.
+    """
+    if options.rebound == "none":
+        return np.zeros_like(np.asarray(sigma_max, dtype=float))
+    h_e = (np.maximum(sigma_max, 0.0) / unloading_modulus(soil, width)) ** (1.0 / soil.n_r)
+    h_e = np.minimum(h_e, sinkage)
+    return np.arccos(np.clip(1.0 - h_e / radius, -1.0, 1.0))
+
+
+def slippage_driven(theta, theta_f, slip_ratio, radius: float):
+    """j_dr(θ) of eq (8), cm: R {(θ_f − θ) − (1 − i_rd)(sin θ_f − sin θ)}."""
+    return radius * ((theta_f - theta) - (1.0 - slip_ratio) * (np.sin(theta_f) - np.sin(theta)))
+
+
+def slippage_towed(theta, theta_f, skid, radius: float):
+    """j_bf(θ) of eq (11), cm: R {(θ_f − θ) − (sin θ_f − sin θ) / (1 + i_fb)}."""
+    return radius * ((theta_f - theta) - (np.sin(theta_f) - np.sin(theta)) / (1.0 + skid))
+
+
+def _loading_stress(theta, theta_f, xi, k_load, n, radius):
+    """σ ahead of the bottom point: the plate loading law ξ (k_c/B + k_φ) z^n."""
+    return xi * k_load * np.maximum(radius * (np.cos(theta) - np.cos(theta_f)), 0.0) ** n
+
+
+def _rebound_stress(theta, sigma_max, k_unload, n_r, radius):
+    """σ behind the bottom point: unloading σ_m − (k_cr/B + k_φr)(s − z)^n_r, >= 0."""
+    return np.maximum(sigma_max - k_unload * (radius * (1.0 - np.cos(theta))) ** n_r, 0.0)
+
+
+def _normal_stress(theta, theta_f, xi, k_load, n, sigma_max, k_unload, n_r, radius):
+    """σ(θ) anywhere on the contact (for plots; the integrals use the pieces)."""
+    return np.where(theta >= 0.0, _loading_stress(theta, theta_f, xi, k_load, n, radius),
+                    _rebound_stress(theta, sigma_max, k_unload, n_r, radius))
+
+
+@dataclass(frozen=True)
+class WheelForces:
+    """Axle forces of one wheel pair from its stress distribution.
+
+    Attributes
+    ----------
+    vertical : ndarray
+        2 B R ∫ (σ cos θ + τ sin θ) dθ, the load the axle carries, N.
+    torque : ndarray
+        2 B R² ∫ τ dθ, eq (10) or (16), N·cm.
+    exit_angle : ndarray
+        θ_r, rad.
+    exit_slippage : ndarray
+        |j| at the exit angle (the slippage a soil element has undergone), cm.
+    contact_length : ndarray
+        R (sin θ_f + sin θ_r), the projected contact length, cm.
+    peak_stress : ndarray
+        σ_m, the normal stress at the bottom point, N/cm².
+    """
+
+    vertical: np.ndarray
+    torque: np.ndarray
+    exit_angle: np.ndarray
+    exit_slippage: np.ndarray
+    contact_length: np.ndarray
+    peak_stress: np.ndarray
+
+
+def _segment(lo, hi, n_nodes: int):
+    """Gauss–Legendre nodes θ (…, n) and weights dθ on [lo, hi], clustered at ``hi``.
+
+    θ = hi − (hi − lo) u², dθ = 2 (hi − lo) u du on u ∈ [0, 1]: it removes a (hi − θ)^p
+    endpoint singularity (the z^n of the loading law at the entry angle, the
+    (1 − cos θ)^n_r of the unloading law at the bottom point) and costs nothing on a
+    smooth integrand.
+    """
+    u, w = gauss_legendre(n_nodes)
+    lo = np.asarray(lo)[..., None]
+    hi = np.asarray(hi)[..., None]
+    return hi - (hi - lo) * (u * u), 2.0 * (hi - lo) * u * w
+
+
+def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: float,
+                 xi, options: ModelOptions) -> WheelForces:
+    """Forces of the driven rear wheel pair for an entry angle θ_f and slip i_rd.
+
+    Normal stress: plate loading law ahead of the bottom point, unloading law behind
+    it. Shear: eq (9) with the slippage of eq (8). Torque: eq (10).
+    """
+    theta_f, slip_ratio, xi = np.broadcast_arrays(
+        np.asarray(theta_f, float), np.asarray(slip_ratio, float), np.asarray(xi, float))
+    n_q = options.quadrature_nodes
+    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
+    sinkage = radius * (1.0 - np.cos(theta_f))
+    sigma_m = xi * k_l * sinkage**soil.n
+    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+
+    zero = np.zeros_like(theta_f)
+    tf, sl, xn = theta_f[..., None], slip_ratio[..., None], xi[..., None]
+    vertical = np.zeros_like(theta_f)
+    torque = np.zeros_like(theta_f)
+    for ahead, (th, wt) in ((True, _segment(zero, theta_f, n_q)),
+                            (False, _segment(-theta_r, zero, max(n_q // 2, 4)))):
+        sigma = (_loading_stress(th, tf, xn, k_l, soil.n, radius) if ahead else
+                 _rebound_stress(th, sigma_m[..., None], k_u, soil.n_r, radius))
+        j = slippage_driven(th, tf, sl, radius)
+        tau = (soil.m_c + soil.m_f * sigma) * -np.expm1(-soil.a * j)      # eq (9)
+        vertical += np.einsum("...k,...k->...", sigma * np.cos(th) + tau * np.sin(th), wt)
+        torque += np.einsum("...k,...k->...", tau, wt)
+    vertical = 2.0 * width * radius * vertical
+    torque = 2.0 * width * radius**2 * torque                              # eq (10)
+    j_exit = slippage_driven(-theta_r, theta_f, slip_ratio, radius)
+    return WheelForces(vertical, torque, theta_r, np.abs(j_exit),
+                       radius * (np.sin(theta_f) + np.sin(theta_r)), sigma_m)
+
+
+def _towed_shear(th, tf, skid, sigma, soil: SoilParams, radius: float, j_p, tau_p, j_q):
+    """τ_f(θ) in the three states of eqs (12)–(14) (eq (15) is eq (14) with j_q = 0)."""
+    j = slippage_towed(th, tf, skid, radius)
+    strength = soil.m_c + soil.m_f * sigma
+    loading = strength * -np.expm1(-soil.a * np.maximum(j, 0.0))                     # (12)
+    unloading = tau_p - soil.k_0 * np.maximum(j_p - j, 0.0) ** soil.n_0              # (13)
+    reverse = -strength * -np.expm1(-soil.a * np.maximum(j_q - j, 0.0))              # (14)
+    return j, loading, unloading, reverse
+
+
+def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi,
+                options: ModelOptions) -> WheelForces:
+    """Forces of the towed (unpowered) front wheel pair for entry angle θ_f, skid i_fb.
+
+    For cos θ_f − 1 <= i_fb < 0 the soil element under the rim is first loaded in
+    shear (eq 12) from the entry to θ_p = arccos(1 + i_fb), where the slippage j_bf of
+    eq (11) peaks at j_p with τ_p; then unloaded (eq 13) until τ reaches zero at
+    j_q = j_p − (τ_p / k_0)^(1/n_0) (angle θ_q), then loaded in reverse (eq 14). For
+    i_fb < cos θ_f − 1 the slippage is negative over the whole contact and the shear
+    is reversed throughout (eq 15, read with |j| so that the shear brakes the wheel);
+    that is the limit θ_p = θ_f, j_p = τ_p = j_q = 0 of the three-state history, so
+    both cases share one code path. Torque: eq (16).
+    """
+    theta_f, skid, xi = np.broadcast_arrays(
+        np.asarray(theta_f, float), np.asarray(skid, float), np.asarray(xi, float))
+    if soil.k_0 <= 0:
+        raise ValueError("k_0: the towed wheel needs the shear unloading modulus k_0 > 0")
+    n_q = options.quadrature_nodes
+    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
+    sinkage = radius * (1.0 - np.cos(theta_f))
+    sigma_m = xi * k_l * sinkage**soil.n
+    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+
+    # peak of j_bf: dj/dθ = 0 at cos θ_p = 1 + i_fb (eq 11)
+    theta_p = np.where(1.0 + skid > np.cos(theta_f),
+                       np.arccos(np.clip(1.0 + skid, -1.0, 1.0)), theta_f)
+    theta_p = np.minimum(theta_p, theta_f)
+    j_p = slippage_towed(theta_p, theta_f, skid, radius)
+    sigma_p = _normal_stress(theta_p, theta_f, xi, k_l, soil.n, sigma_m, k_u, soil.n_r, radius)
+    tau_p = (soil.m_c + soil.m_f * sigma_p) * -np.expm1(-soil.a * np.maximum(j_p, 0.0))
+    j_q = j_p - (tau_p / soil.k_0) ** (1.0 / soil.n_0)
+    # θ_q: j_bf(θ_q) = j_q on [−θ_r, θ_p], where j_bf increases with θ. Newton from
+    # θ_p's side is monotone on the concave part; clipping keeps it in the bracket.
+    lo = -theta_r
+    no_reverse = slippage_towed(lo, theta_f, skid, radius) >= j_q
+    theta_q = np.minimum(np.zeros_like(theta_p), theta_p)
+    for _ in range(8):
+        g = slippage_towed(theta_q, theta_f, skid, radius) - j_q
+        dg = radius * (np.cos(theta_q) / (1.0 + skid) - 1.0)
+        theta_q = np.clip(theta_q - g / np.maximum(dg, 1e-12), lo, theta_p)
+    theta_q = np.where(no_reverse, lo, theta_q)
+
+    tf, sk, xn = theta_f[..., None], skid[..., None], xi[..., None]
+    sm, jp, tp, jq = sigma_m[..., None], j_p[..., None], tau_p[..., None], j_q[..., None]
+    zero = np.zeros_like(theta_f)
+    theta_q0 = np.clip(theta_q, 0.0, theta_p)
+    vertical = np.zeros_like(theta_f)
+    torque = np.zeros_like(theta_f)
+    # segments between the bottom point and the state changes θ_q, θ_p (each ahead of the
+    # bottom point is in one shear state; behind it the state changes at θ_q if θ_q < 0)
+    for part, (th, wt) in (
+        ("behind", _segment(-theta_r, zero, max(n_q // 2, 4))),
+        ("reverse", _segment(zero, theta_q0, n_q)),      # eq (14) / (15)
+        ("unloading", _segment(theta_q0, theta_p, n_q)),  # eq (13)
+        ("loading", _segment(theta_p, theta_f, n_q)),    # eq (12)
+    ):
+        if part == "behind":
+            sigma = _rebound_stress(th, sm, k_u, soil.n_r, radius)
+        else:
+            sigma = _loading_stress(th, tf, xn, k_l, soil.n, radius)
+        j = slippage_towed(th, tf, sk, radius)
+        strength = soil.m_c + soil.m_f * sigma
+        if part == "loading":
+            tau = strength * -np.expm1(-soil.a * np.maximum(j, 0.0))                 # (12)
+        elif part == "unloading":
+            tau = tp - soil.k_0 * np.maximum(jp - j, 0.0) ** soil.n_0                # (13)
+        elif part == "reverse":
+            tau = -strength * -np.expm1(-soil.a * np.maximum(jq - j, 0.0))           # (14)
+        else:
+            tau = np.where(
+                j >= jq, tp - soil.k_0 * np.maximum(jp - j, 0.0) ** soil.n_0,
+                -strength * -np.expm1(-soil.a * np.maximum(jq - j, 0.0)))
+        vertical += np.einsum("...k,...k->...", sigma * np.cos(th) + tau * np.sin(th), wt)
+        torque += np.einsum("...k,...k->...", tau, wt)
+    vertical = 2.0 * width * radius * vertical
+    torque = 2.0 * width * radius**2 * torque                             # eq (16)
+    j_exit = slippage_towed(-theta_r, theta_f, skid, radius)
+    return WheelForces(vertical, torque, theta_r, np.abs(j_exit),
+                       radius * (np.sin(theta_f) + np.sin(theta_r)), sigma_m)
+
+
+def compaction_resistance(sinkage, soil: SoilParams, width: float, xi) -> np.ndarray:
+    """L_cb / L_cd of eqs (17), (18) for one axle, N.
+
+    2 (k_c/B + k_φ) ξ B ∫_0^s z^n dz = 2 ξ (k_c/B + k_φ) B s^(n+1) / (n+1).
+    """
+    s = np.maximum(np.asarray(sinkage, float), 0.0)
+    return 2.0 * xi * loading_modulus(soil, width) * width * s ** (soil.n + 1.0) / (soil.n + 1.0)
+
+
+def slip_sinkage(wheel: WheelForces, load, soil: SoilParams, width: float,
+                 options: ModelOptions) -> np.ndarray:
+    """Muro's slip sinkage s_s = c_0 p^c_1 j^c_2 (cm), p and j as ``options`` choose.
+
+    p: the mean contact pressure (axle load / (2 B × contact length)) or the peak normal
+    stress, expressed in the unit ``options.slip_sinkage_pressure_scale`` chooses (kPa:
+    10, N/cm²: 1); j: the slippage at the exit, cm.
+    """
+    if options.slip_sinkage == "none":
+        return np.zeros_like(wheel.vertical)
+    if options.slip_sinkage_pressure == "mean":
+        p = np.maximum(load, 0.0) / (2.0 * width * np.maximum(wheel.contact_length, 1e-12))
+    else:
+        p = np.maximum(wheel.peak_stress, 0.0)
+    p = options.slip_sinkage_pressure_scale * p
+    return soil.c_0 * p**soil.c_1 * wheel.exit_slippage**soil.c_2

@@ -1,0 +1,172 @@
+"""The vehicle solve: residuals, limits and symmetries, batch = single, reference."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from slope_env.model import LITERAL, InfeasibleStateError, TractionModel
+from slope_env.model.reference import reference_solve
+from slope_env.model.vehicle import resultant_angle
+
+MODELS = {"calibrated": TractionModel(), "literal": TractionModel(options=LITERAL)}
+PI36 = np.pi / 36
+
+
+@pytest.fixture(scope="module", params=list(MODELS))
+def model(request):
+    return MODELS[request.param]
+
+
+def grid():
+    b, e, h, i = np.meshgrid(np.linspace(0, 0.25, 4), np.linspace(-0.3, 0.3, 5),
+                             np.linspace(0, 60, 3), np.array([0.01, 0.1, 0.3, 0.6, 0.9]),
+                             indexing="ij")
+    return b, e, h, i
+
+
+def test_residuals_small_everywhere_feasible(model):
+    st_ = model.solve(*grid(), on_infeasible="flag")
+    ok = st_.feasible
+    assert ok.mean() > 0.7
+    assert np.all(st_.residual[ok] <= 1e-6)
+    for name, r in st_.residuals.items():
+        assert np.all(np.abs(r[ok]) <= 1e-6), name
+    # never a silent NaN: every NaN is flagged, every flagged point is all NaN
+    assert np.all(np.isfinite(st_.tractive_effort[ok]))
+    assert np.all(np.isnan(st_.tractive_effort[~ok]))
+    assert np.all((st_.front_load[ok] > 0) & (st_.rear_load[ok] > 0))
+
+
+def test_front_wheel_torque_vanishes_at_the_skid(model):
+    s = model.solve(PI36, np.linspace(-0.15, 0.15, 5), 35.0, 0.2)
+    assert np.all(np.abs(s.residuals["front_torque"]) < 1e-9)
+    assert np.all((s.front_skid < 0) & (s.front_skid > -0.3))
+    # the skid lies in the three-state regime or beyond it (eqs 12–15)
+    assert np.all(np.isfinite(s.front_skid))
+
+
+def test_force_balances_hold(model):
+    s = model.solve(0.1, 0.1, 20.0, 0.25)
+    W = model.vehicle.weight
+    assert s.front_load + s.rear_load == pytest.approx(W * np.cos(0.1), rel=1e-12)   # (6)
+    assert s.tractive_effort == pytest.approx(s.rear_thrust + s.front_resistance)   # (5)
+    t_d = (s.driving_force * np.cos(s.rear_resultant_angle) - s.rear_compaction
+           - s.front_compaction - W * np.sin(0.1))
+    assert s.tractive_effort == pytest.approx(t_d, rel=1e-9)
+    # the rear ground reaction passes through the axle: tan θ_red = L / (W_r − Q sin θ / R)
+    n_r = s.rear_load - s.driving_force * np.sin(s.rear_resultant_angle)
+    assert np.tan(s.rear_resultant_angle) == pytest.approx(s.rear_compaction / n_r, rel=1e-9)
+    assert np.sin(s.inclination) == pytest.approx((s.rear_sinkage - s.front_sinkage) / 50.0)
+
+
+def test_level_ground_has_no_slope_terms(model):
+    s = model.solve(0.0, 0.0, 0.0, 0.2)
+    assert s.front_resistance == pytest.approx(-s.front_compaction)
+    assert s.front_load + s.rear_load == pytest.approx(model.vehicle.weight)
+
+
+def test_no_net_thrust_as_slip_vanishes(model):
+    # β = 0: T_rd = Q_rd cos θ_red / R_r − L_rcd, the net thrust of the driven axle.
+    # Eq (8) leaves j = R (θ_f − sin θ_f) > 0 at i = 0 (arc longer than chord), so the
+    # driving force does not vanish; the net thrust does, to within a few % of W.
+    s = model.solve(0.0, 0.0, 0.0, np.array([1e-4, 0.01, 0.05]))
+    W = model.vehicle.weight
+    assert abs(s.rear_thrust[0]) < 0.03 * W
+    assert s.rear_thrust[0] < s.rear_thrust[1] < s.rear_thrust[2]
+    assert s.tractive_effort[0] < 0          # the towed front wheel still resists
+
+
+def test_load_transfer_directions(model):
+    e = np.linspace(-0.2, 0.2, 5)
+    s = model.solve(PI36, e, 15.0, 0.2)
+    assert np.all(np.diff(s.rear_load) > 0)           # e rearward → rear load up
+    h = np.linspace(0.0, 35.0, 5)
+    s = model.solve(PI36, 1 / 6, h, 0.3)
+    sign = np.sign(s.tractive_effort[0])
+    assert np.all(np.sign(s.tractive_effort) == sign)
+    # H enters eq (7) only via H·T_D: H up moves load rearward when T_D > 0
+    assert np.all(np.sign(np.diff(s.rear_load)) == sign)
+
+
+def test_batch_matches_single_points(model):
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(0, 0.17, 6), rng.uniform(-1 / 6, 1 / 6, 6),
+                           rng.uniform(0, 35, 6), rng.uniform(0.05, 0.5, 6)])
+    batch = model.solve(*pts.T)
+    for k, p in enumerate(pts):
+        one = model.solve(*p)
+        for name in ("tractive_effort", "rear_load", "front_skid", "rear_sinkage",
+                     "front_sinkage", "inclination"):
+            assert float(getattr(one, name)) == pytest.approx(
+                getattr(batch, name)[k], rel=1e-9, abs=1e-9), name
+
+
+def test_state_indexing():
+    s = MODELS["calibrated"].solve(PI36, 1 / 6, 35.0, np.array([0.1, 0.2, 0.3]))
+    one = s[1]
+    assert float(one.tractive_effort) == s.tractive_effort[1]
+    assert float(one.residuals["moment_eq7"]) == s.residuals["moment_eq7"][1]
+
+
+@pytest.mark.parametrize("point", [(PI36, 1 / 6, 35.0, 0.2), (0.2, -0.2, 10.0, 0.7)])
+def test_agrees_with_scalar_reference(model, point):
+    ref = reference_solve(model, *point)
+    fast = model.solve(*point)
+    W = model.vehicle.weight
+    assert ref["residual"] < 1e-8
+    assert float(fast.tractive_effort) == pytest.approx(ref["tractive_effort"], abs=1e-5 * W)
+    assert float(fast.rear_load) == pytest.approx(ref["rear_load"], rel=1e-5)
+    assert float(fast.front_skid) == pytest.approx(ref["front_skid"], abs=1e-5)
+    assert float(fast.rear_sinkage) == pytest.approx(ref["rear_sinkage"], rel=1e-4)
+    assert float(fast.front_sinkage) == pytest.approx(ref["front_sinkage"], rel=1e-4)
+
+
+def test_resultant_angle_closed_form():
+    th = resultant_angle(3000.0, 900.0, 1300.0 * 15.0, 15.0)
+    assert np.tan(th) == pytest.approx(900.0 / (3000.0 - 1300.0 * np.sin(th)), rel=1e-12)
+
+
+def test_bad_inputs_raise_clear_errors():
+    m = MODELS["calibrated"]
+    with pytest.raises(ValueError, match="slip_ratio"):
+        m.solve(0.0, 0.0, 0.0, 1.2)
+    with pytest.raises(ValueError, match="slip_ratio"):
+        m.solve(0.0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="eccentricity"):
+        m.solve(0.0, 0.6, 0.0, 0.2)
+    with pytest.raises(ValueError, match="hook_height"):
+        m.solve(0.0, 0.0, -1.0, 0.2)
+    with pytest.raises(ValueError, match="slope"):
+        m.solve(np.nan, 0.0, 0.0, 0.2)
+    with pytest.raises(ValueError, match="on_infeasible"):
+        m.solve(0.0, 0.0, 0.0, 0.2, on_infeasible="ignore")
+
+
+def test_infeasible_point_raises_or_is_flagged():
+    m = MODELS["calibrated"]
+    # pushed vehicle (T_D << 0) with a high hook and G forward: the rear axle lifts
+    point = (0.2, -0.3, 60.0, 0.5)
+    s = m.solve(*point, on_infeasible="flag")
+    assert not bool(s.feasible)
+    assert np.isnan(s.tractive_effort)
+    with pytest.raises(InfeasibleStateError, match="axle load"):
+        m.solve(*point)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(beta=st.floats(0.0, 0.25), e=st.floats(-0.3, 0.3), h=st.floats(0.0, 60.0),
+       i=st.floats(0.01, 0.9))
+def test_operating_range_is_finite_or_documented_error(beta, e, h, i):
+    m = MODELS["calibrated"]
+    try:
+        s = m.solve(beta, e, h, i)
+    except InfeasibleStateError:
+        s = m.solve(beta, e, h, i, on_infeasible="flag")
+        assert not bool(s.feasible)
+        return
+    assert bool(s.feasible)
+    for name in ("tractive_effort", "rear_load", "front_load", "rear_sinkage",
+                 "front_sinkage", "front_skid", "inclination", "residual"):
+        assert np.isfinite(getattr(s, name)), name
+    assert float(s.residual) <= 1e-6
