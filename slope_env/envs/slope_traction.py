@@ -90,6 +90,11 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     bounded by the range. Each step is `CONTROL_PERIOD` = 1 s of travel: the vehicle
     advances V = R_r ω_r (1 − i_rd) = 7.07 (1 − i_rd) cm (eq (2)).
 
+    *Noise*: each reset draws one block of uniforms from `np_random` (terrain, initial
+    slip, soil, a 64-bit episode key); the per-step noise is a counter-based function
+    of (episode key, step), so it is reproducible and the vector env needs no per-copy
+    generators.
+
     *Slip* follows `slip_mode`: `"ou"` (default) a mean-reverting (Ornstein-Uhlenbeck,
     0.05 per step) process centred in `slip_range` with stationary std a quarter of the
     range, reflected at its ends; `"steps"` piecewise constant, jumping to a new uniform
@@ -124,7 +129,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     | Keyword | Default | Meaning |
     |---|---|---|
     | `render_mode` | `None` | `"rgb_array"`: side view of the vehicle on its slope |
-    | `exact` | `False` | step the exact model instead of the table (≤ 5 ms/step) |
+    | `exact` | `False` | step `model.solve` instead of the table (optimum: still the table's) |
     | `clinometer_noise` | 0.002 | std of the clinometer's noise [rad]; 0 allowed |
     | `slip_noise` | 0.0 | std of the slip meter's noise [-] |
     | `slope_range` | (0, π/18) | terrain slopes of the traverse [rad] (may pass β_max) |
