@@ -6,9 +6,9 @@ random-draw layout from here, so that a vector env and N single envs with the sa
 seeds produce the same episodes (tested).
 
 Random draws: every ``reset`` makes exactly one call on the env's generator,
-``random(HEADER)``: the terrain profile, the initial slip, the soil index, the initial
-mechanism and a 64-bit episode key. The per-step noise is a pure function of
-(episode key, step, stream) -- SplitMix64 of a counter, Box-Muller for normals -- so a
+``random(HEADER)``: the initial slip, the soil index, the initial mechanism and a 64-bit
+episode key. The terrain's knot values and the per-step noise are pure functions of
+(episode key, counter) -- SplitMix64 of a counter, Box-Muller for normals -- so a
 vector env computes every copy's noise in a few array operations, without a Python loop
 over per-copy generators, and still reproduces single envs exactly.
 """
@@ -42,8 +42,7 @@ INITIAL_MECHANISMS = ("zero", "random")
 
 # ---- random-draw layout -------------------------------------------------------------
 HEADER = 16
-H_AMP, H_WAVE, H_PHASE, H_SLIP0, H_SOIL, H_E0, H_H0, H_KEY_HI, H_KEY_LO = (
-    slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12, 13, 14)
+H_SLIP0, H_SOIL, H_E0, H_H0, H_KEY_HI, H_KEY_LO = 0, 1, 2, 3, 4, 5
 # Noise streams: counter c = STREAMS * step + stream.
 STREAMS = 4
 # stream S_PAIR: (clinometer noise, OU slip innovation); S_METER: slip-meter noise (first
@@ -82,6 +81,20 @@ def uniform(key: int, counter: int) -> float:
     return (_hash(key, counter) >> 11) * _2_53
 
 
+#: Counters of the terrain knots (disjoint from the per-step counters).
+TERRAIN_COUNTER = 1 << 63
+
+
+def knot(key: int, k: int) -> float:
+    """The terrain profile's value in [0, 1] at knot ``k`` (position k * spacing)."""
+    return uniform(key, TERRAIN_COUNTER + k)
+
+
+def smooth_profile(a: float, b: float, f: float) -> float:
+    """C1 (smoothstep) interpolation between knot values a (f = 0) and b (f = 1)."""
+    return a + (b - a) * (f * f * (3.0 - 2.0 * f))
+
+
 def episode_keys(u_hi: np.ndarray, u_lo: np.ndarray) -> np.ndarray:
     """:func:`episode_key` for arrays (uint64)."""
     hi = (u_hi * 4294967296.0).astype(np.uint64)
@@ -110,6 +123,11 @@ def normal_pairs(key: np.ndarray, counter: np.ndarray) -> tuple[np.ndarray, np.n
 def uniforms(key: np.ndarray, counter: np.ndarray) -> np.ndarray:
     """:func:`uniform` for arrays."""
     return (_hash_array(key, counter) >> np.uint64(11)).astype(np.float64) * _2_53
+
+
+def knots(key: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """:func:`knot` for arrays."""
+    return uniforms(key, np.uint64(TERRAIN_COUNTER) + np.asarray(k).astype(np.uint64))
 
 
 #: The float keys of ``info`` (see the env docstring), in order.
@@ -150,7 +168,7 @@ class Setup:
     terminate_on_safety_violation: bool
     infeasible_reward: float
     initial_mechanism: str
-    terrain_wavelength: tuple[float, float]
+    terrain_knot_spacing: float
     grid: TableGrid
     table: ResponseTable | None  # None for the randomised-soil pool (per episode)
     pool: SoilPool | None
@@ -191,7 +209,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                eccentricity_rate: float = 1.0 / 60.0, hook_height_rate: float = 3.5,
                safety_penalty: float = 0.0, terminate_on_safety_violation: bool = False,
                infeasible_reward: float = -1.0, initial_mechanism: str = "zero",
-               terrain_wavelength: tuple[float, float] = (300.0, 1000.0),
+               terrain_knot_spacing: float = 250.0,
                random_soil: bool = False, soil_pool_size: int = 8, soil_pool_seed: int = 0,
                soil_spread: dict[str, float] | None = None, model: Any = None,
                table_spacing: dict[str, float] | None = None,
@@ -235,9 +253,9 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     if not (mech_h[0] - 1e-12 <= h_range[0] < h_range[1] <= mech_h[1] + 1e-12):
         raise ValueError(f"hook_height_range={h_range!r}: must be a non-empty part of the "
                          f"mechanism's range {mech_h} cm (Table 2)")
-    wl = _pair("terrain_wavelength", terrain_wavelength)
-    if wl[0] <= 0:
-        raise ValueError(f"terrain_wavelength={terrain_wavelength!r}: needs > 0 (cm)")
+    spacing = float(terrain_knot_spacing)
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"terrain_knot_spacing={terrain_knot_spacing!r}: needs > 0 (cm)")
     grid = TableGrid.covering(slope_range, slip_range, e_range, h_range, safety_e, safety_h,
                               spacing=table_spacing)
     directory = Path(cache_dir) if cache_dir is not None else None
@@ -272,7 +290,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
         safety_penalty=float(safety_penalty),
         terminate_on_safety_violation=bool(terminate_on_safety_violation),
         infeasible_reward=float(infeasible_reward), initial_mechanism=initial_mechanism,
-        terrain_wavelength=wl, grid=grid, table=table, pool=pool,
+        terrain_knot_spacing=spacing, grid=grid, table=table, pool=pool,
         observation_space=spaces.Box(low, high, dtype=np.float32),
         action_space=spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32),
         ou_sigma=ou_sigma,

@@ -84,16 +84,16 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode
 
-    *Terrain*: the slope along the traverse is β(x) = c + r Σ_k a_k sin(2π x / λ_k + φ_k),
-    three components with random weights a_k (Σ a_k = 1), wavelengths λ_k uniform in
-    `terrain_wavelength` (cm) and phases, where c ± r is `slope_range`: smooth and
-    bounded by the range. Each step is `CONTROL_PERIOD` = 1 s of travel: the vehicle
+    *Terrain*: the slope along the traverse takes seeded uniform values in `slope_range`
+    at knots every `terrain_knot_spacing` (250 cm) and changes smoothly between them
+    (smoothstep, continuous slope and slope rate): bounded by the range, covering it
+    uniformly. Each step is `CONTROL_PERIOD` = 1 s of travel: the vehicle
     advances V = R_r ω_r (1 − i_rd) = 7.07 (1 − i_rd) cm (eq (2)).
 
-    *Noise*: each reset draws one block of uniforms from `np_random` (terrain, initial
-    slip, soil, a 64-bit episode key); the per-step noise is a counter-based function
-    of (episode key, step), so it is reproducible and the vector env needs no per-copy
-    generators.
+    *Noise*: each reset draws one block of uniforms from `np_random` (initial slip, soil,
+    a 64-bit episode key); the terrain knots and the per-step noise are counter-based
+    functions of (episode key, counter), so they are reproducible and the vector env
+    needs no per-copy generators.
 
     *Slip* follows `slip_mode`: `"ou"` (default) a mean-reverting (Ornstein-Uhlenbeck,
     0.05 per step) process centred in `slip_range` with stationary std a quarter of the
@@ -143,7 +143,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     | `terminate_on_safety_violation` | `False` | end the episode on leaving the box |
     | `infeasible_reward` | −1.0 | reward of the step where the vehicle cannot run |
     | `initial_mechanism` | `"zero"` | `"zero"` or `"random"` initial (e, H) |
-    | `terrain_wavelength` | (300, 1000) | wavelengths of the slope profile [cm] |
+    | `terrain_knot_spacing` | 250 | distance between the terrain's slope knots [cm] |
     | `random_soil` | `False` | draw the soil per episode from a seeded pool |
     | `soil_pool_size`, `soil_pool_seed`, `soil_spread` | 8, 0, `SOIL_SPREAD` | the pool |
     | `model` | `TractionModel()` | the traction model (vehicle, soils, options) |
@@ -200,6 +200,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self._need_pair = s.clinometer_noise > 0 or s.slip_mode == "ou"
         self._key = 0
         self._pair = (0.0, 0.0)
+        self._inv_knot_spacing = 1.0 / s.terrain_knot_spacing
 
     # -- public helpers -----------------------------------------------------------
     @property
@@ -224,16 +225,13 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         opts = check_reset_options(s, options)
         hdr = self.np_random.random(_core.HEADER)
         self._key = _core.episode_key(float(hdr[_core.H_KEY_HI]), float(hdr[_core.H_KEY_LO]))
-        raw = 0.2 + 0.8 * hdr[_core.H_AMP]
-        amp = (raw / raw.sum()).tolist()
-        wl_lo, wl_hi = s.terrain_wavelength
-        kw = (2.0 * math.pi / (wl_lo + (wl_hi - wl_lo) * hdr[_core.H_WAVE])).tolist()
-        ph = (2.0 * math.pi * hdr[_core.H_PHASE]).tolist()
         lo, hi = s.slope_range
         if "slope" in opts:
-            self._terrain = (opts["slope"], 0.0, amp, kw, ph)
+            self._terrain_c, self._terrain_r = opts["slope"], 0.0
         else:
-            self._terrain = (0.5 * (lo + hi), 0.5 * (hi - lo), amp, kw, ph)
+            self._terrain_c, self._terrain_r = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        self._knot_k = 0
+        self._knot_a, self._knot_b = _core.knot(self._key, 0), _core.knot(self._key, 1)
         ilo, ihi = s.slip_range
         self._slip_fixed = "slip_ratio" in opts
         self.slip_ratio = opts.get("slip_ratio", ilo + (ihi - ilo) * float(hdr[_core.H_SLIP0]))
@@ -325,11 +323,19 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         return a0, a1
 
     def _slope_at(self, x: float) -> float:
-        c, r, (a0, a1, a2), (k0, k1, k2), (p0, p1, p2) = self._terrain
-        if r == 0.0:
-            return c
-        return c + r * (a0 * math.sin(k0 * x + p0) + a1 * math.sin(k1 * x + p1)
-                        + a2 * math.sin(k2 * x + p2))
+        """Terrain slope at position x [cm]: smoothstep between seeded knot values."""
+        if self._terrain_r == 0.0:
+            return self._terrain_c
+        u = x * self._inv_knot_spacing
+        k = self._knot_k
+        if u >= k + 1:
+            k_new = int(u)
+            a = self._knot_b if k_new == k + 1 else _core.knot(self._key, k_new)
+            self._knot_k, self._knot_a = k_new, a
+            self._knot_b = _core.knot(self._key, k_new + 1)
+            k = k_new
+        q = _core.smooth_profile(self._knot_a, self._knot_b, u - k)
+        return self._terrain_c + self._terrain_r * (2.0 * q - 1.0)
 
     def _draw_pair(self) -> None:
         """This step's (clinometer, slip innovation) standard normals."""

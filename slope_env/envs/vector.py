@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -87,11 +86,12 @@ class SlopeTractionVectorEnv(VectorEnv):
         self._key = np.zeros(n, dtype=np.uint64)
         self._need_pair = s.clinometer_noise > 0 or s.slip_mode == "ou"
         self._pair = (np.zeros(n), np.zeros(n))
-        self._amp = np.zeros((n, 3))
-        self._kw = np.zeros((n, 3))
-        self._ph = np.zeros((n, 3))
-        self._c = np.zeros(n)
+        self._c = np.zeros(n)  # terrain: slope = c + r (2 q - 1), q in [0, 1]
         self._r = np.zeros(n)
+        self._knot_k = np.zeros(n, dtype=np.int64)
+        self._knot_a = np.zeros(n)
+        self._knot_b = np.zeros(n)
+        self._inv_knot_spacing = 1.0 / s.terrain_knot_spacing
         # rows: slope [rad], slip ratio [-], eccentricity [-], hook height [cm]
         self._x = np.zeros((4, n))
         self._slip_fixed = np.zeros(n, dtype=bool)
@@ -291,9 +291,23 @@ class SlopeTractionVectorEnv(VectorEnv):
         return self.steps >= self.max_episode_steps
 
     def _slope_at(self, x: np.ndarray, idx=slice(None)) -> np.ndarray:
-        z = np.sin(self._kw[idx] * x[:, None] + self._ph[idx])
-        z *= self._amp[idx]
-        return self._c[idx] + self._r[idx] * (z[:, 0] + z[:, 1] + z[:, 2])
+        """Terrain slope of copies ``idx`` at positions x [cm] (see the single env)."""
+        u = x * self._inv_knot_spacing
+        k = self._knot_k[idx]
+        crossed = u >= k + 1
+        if crossed.any():
+            j = np.flatnonzero(crossed)
+            sel = j if isinstance(idx, slice) else idx[j]
+            k_new = u[j].astype(np.int64)
+            step_one = k_new == k[j] + 1
+            a = np.where(step_one, self._knot_b[sel], _core.knots(self._key[sel], k_new))
+            self._knot_k[sel], self._knot_a[sel] = k_new, a
+            self._knot_b[sel] = _core.knots(self._key[sel], k_new + 1)
+            k = self._knot_k[idx]
+        f = u - k
+        a = self._knot_a[idx]
+        q = a + (self._knot_b[idx] - a) * (f * f * (3.0 - 2.0 * f))
+        return self._c[idx] + self._r[idx] * (2.0 * q - 1.0)
 
     def _reset_envs(self, idx: np.ndarray, opts: dict[str, float]) -> None:
         s = self.setup
@@ -306,11 +320,9 @@ class SlopeTractionVectorEnv(VectorEnv):
                 self._rngs[k] = rng
             hdr[j] = rng.random(_core.HEADER)
         self._key[idx] = _core.episode_keys(hdr[:, _core.H_KEY_HI], hdr[:, _core.H_KEY_LO])
-        raw = 0.2 + 0.8 * hdr[:, _core.H_AMP]
-        self._amp[idx] = raw / raw.sum(axis=1, keepdims=True)
-        wl_lo, wl_hi = s.terrain_wavelength
-        self._kw[idx] = 2.0 * math.pi / (wl_lo + (wl_hi - wl_lo) * hdr[:, _core.H_WAVE])
-        self._ph[idx] = 2.0 * math.pi * hdr[:, _core.H_PHASE]
+        self._knot_k[idx] = 0
+        self._knot_a[idx] = _core.knots(self._key[idx], np.zeros(m, dtype=np.int64))
+        self._knot_b[idx] = _core.knots(self._key[idx], np.ones(m, dtype=np.int64))
         lo, hi = s.slope_range
         if "slope" in opts:
             self._c[idx], self._r[idx] = opts["slope"], 0.0
