@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _core
 from ._core import Setup, check_reset_options, make_setup
-from .table import CH, MODEL_CHANNELS, ResponseTable
+from .table import CH, MODEL_CHANNELS, ResponseTable, robust_solve
 
 __all__ = ["SlopeTractionEnv"]
 
@@ -366,12 +366,11 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         v = self._interp.scalar(slope, slip, e, h, self._offset)
         feasible = v[_FEAS] > 0.5 and v[_WF] > 0.0 and v[_WR] > 0.0
         if s.exact:
-            st = self.model.solve(slope=slope, eccentricity=e, hook_height=h, slip_ratio=slip,
-                                  on_infeasible="flag")
-            feasible = bool(np.asarray(st.feasible))
+            st = robust_solve(self.model, slope, e, h, slip)
+            feasible = bool(st["feasible"][0])
             if feasible:
                 for name in MODEL_CHANNELS[:-1]:
-                    v[CH[name]] = float(np.asarray(getattr(st, name)))
+                    v[CH[name]] = float(st[name][0])
         td = v[_TD]
         sel, seh = s.safety_eccentricity_range
         shl, shh = s.safety_hook_height_range

@@ -54,7 +54,7 @@ __all__ = [
 log = logging.getLogger("slope_env.envs.table")
 
 #: Bump when the table layout or the build procedure changes (invalidates caches).
-TABLE_FORMAT = 1
+TABLE_FORMAT = 2
 
 #: Quantities tabulated from ``model.solve`` (``VehicleState`` field names), in order.
 #: ``feasible`` is 1.0 at a feasible node and 0.0 at an infeasible one.
@@ -123,8 +123,9 @@ class TableGrid:
     safety_eccentricity: tuple[float, float] = (-1.0 / 6.0, 1.0 / 6.0)
     safety_hook_height: tuple[float, float] = (0.0, 35.0)
 
-    #: Default node spacings: 0.5 deg of slope, 0.0125 of slip, 1/30 of e, 5 cm of H.
-    SPACING = {"slope": math.pi / 360.0, "slip_ratio": 0.0125,
+    #: Default node spacings: 1 deg of slope, 0.025 of slip, 1/30 of e, 5 cm of H (the
+    #: calibrated model's worst T_D error is then a few N; see docs/envs.md).
+    SPACING = {"slope": math.pi / 180.0, "slip_ratio": 0.025,
                "eccentricity": 1.0 / 30.0, "hook_height": 5.0}
 
     def __post_init__(self) -> None:
@@ -344,6 +345,47 @@ class Interpolator:
         b[:, :, :-1, :-1, 3] = v[:, :, 1:, 1:]
 
 
+#: Nudges (d_slope [rad], relative d_slip, d_hook [cm]) tried where the solver reports no
+#: steady state; T_D changes by well under 1 N.
+NUDGES = ((1e-7, 1e-7, 0.0), (-1e-7, -1e-7, 0.0), (1e-6, 0.0, 1e-4), (0.0, -1e-6, -1e-4),
+          (1e-5, 1e-5, 1e-3), (-1e-5, -1e-5, -1e-3), (1e-4, 0.0, 0.0), (0.0, 1e-4, 1e-2))
+
+
+def robust_solve(model: Any, slope, eccentricity, hook_height, slip_ratio
+                 ) -> dict[str, np.ndarray]:
+    """``model.solve`` (flag mode) on 1-D arrays, retrying failed points nudged.
+
+    The Newton solver occasionally fails to converge at a point where its neighbours
+    (1e-7 away) converge fine. A failed point is re-solved with slope and slip nudged by
+    the :data:`NUDGES` before it is believed infeasible; a point whose axle really
+    unloads fails at every nudge. Returns the :data:`MODEL_CHANNELS` (NaN where
+    infeasible) and ``feasible`` (bool).
+    """
+    args = [np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel()
+            for v in (slope, eccentricity, hook_height, slip_ratio)]
+    args = list(np.broadcast_arrays(*args))
+    n = args[0].size
+    out = {name: np.full(n, np.nan) for name in MODEL_CHANNELS[:-1]}
+    feasible = np.zeros(n, dtype=bool)
+    todo = np.arange(n)
+    for db, di, dh in ((0.0, 0.0, 0.0),) + NUDGES:
+        if todo.size == 0:
+            break
+        b, e, h, i = (a[todo] for a in args)
+        st = model.solve(slope=b + db, eccentricity=e, hook_height=np.abs(h + dh),
+                         slip_ratio=i * (1.0 + di), on_infeasible="flag")
+        ok = np.asarray(st.feasible, dtype=bool).reshape(-1)
+        cols = {name: np.asarray(getattr(st, name), dtype=np.float64).reshape(-1)
+                for name in out}
+        ok &= np.all([np.isfinite(c) for c in cols.values()], axis=0)
+        for name, col in cols.items():
+            out[name][todo[ok]] = col[ok]
+        feasible[todo[ok]] = True
+        todo = todo[~ok]
+    out["feasible"] = feasible
+    return out
+
+
 def _bilinear(nodes0: np.ndarray, nodes1: np.ndarray, values: np.ndarray,
               x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
     """Bilinear interpolation of ``values[n0, n1, ...]`` (clamped to the grid)."""
@@ -436,19 +478,20 @@ class ResponseTable:
     def max_error(self, model: Any, n_points: int = 400, seed: int = 0) -> dict[str, float]:
         """Worst absolute interpolation error against ``model.solve`` on random points.
 
-        Points are uniform in the grid's box; infeasible points (per the model) are
-        skipped. Returns ``{channel: worst |table - exact|}`` for the model channels
-        (N, cm, -, rad) plus ``n_points`` and ``n_infeasible``.
+        Points are uniform in the grid's box; infeasible points (per the model, after
+        :func:`robust_solve`'s retries) and points in cells touching an infeasible node
+        are skipped (counted in ``n_infeasible``). Returns ``{channel: worst
+        |table - exact|}`` for the model channels (N, cm, -, rad) plus ``n_points`` and
+        ``n_infeasible``.
         """
         rng = np.random.default_rng(seed)
         pts = [rng.uniform(a[0], a[1], n_points) for a in self.grid.axes]
-        exact = model.solve(slope=pts[0], eccentricity=pts[2], hook_height=pts[3],
-                            slip_ratio=pts[1], on_infeasible="flag")
+        exact = robust_solve(model, pts[0], pts[2], pts[3], pts[1])
         approx = self.lookup(*pts)
-        ok = np.asarray(exact.feasible, dtype=bool) & (approx["feasible"] > 0.999)
+        ok = exact["feasible"] & (approx["feasible"] > 0.999)
         err: dict[str, float] = {}
         for name in MODEL_CHANNELS[:-1]:
-            d = np.abs(approx[name][ok] - np.asarray(getattr(exact, name))[ok])
+            d = np.abs(approx[name][ok] - exact[name][ok])
             err[name] = float(d.max()) if d.size else float("nan")
         err["n_points"] = float(n_points)
         err["n_infeasible"] = float((~ok).sum())
@@ -459,7 +502,8 @@ class ResponseTable:
 
     # -- construction ----------------------------------------------------------------
     @classmethod
-    def build(cls, model: Any, grid: TableGrid, chunk: int = 20000) -> ResponseTable:
+    def build(cls, model: Any, grid: TableGrid, chunk: int = 20000,
+              directory: Path | None = None) -> ResponseTable:
         """Solve ``model`` at every node (seconds to a minute) and find the optima."""
         t0 = time.perf_counter()
         mesh = np.meshgrid(*(grid.nodes(k) for k in range(4)), indexing="ij")
@@ -468,15 +512,10 @@ class ResponseTable:
         out = np.empty((n, len(MODEL_CHANNELS)))
         for start in range(0, n, chunk):
             sl = slice(start, min(n, start + chunk))
-            st = model.solve(slope=pts[0][sl], eccentricity=pts[2][sl],
-                             hook_height=pts[3][sl], slip_ratio=pts[1][sl],
-                             on_infeasible="flag")
-            feas = np.asarray(st.feasible, dtype=bool)
+            got = robust_solve(model, pts[0][sl], pts[2][sl], pts[3][sl], pts[1][sl])
             for k, name in enumerate(MODEL_CHANNELS[:-1]):
-                col = np.asarray(getattr(st, name), dtype=np.float64)
-                col = np.where(feas & np.isfinite(col), col, np.nan)
-                out[sl, k] = col
-            out[sl, -1] = feas
+                out[sl, k] = np.where(got["feasible"], got[name], np.nan)
+            out[sl, -1] = got["feasible"]
         values = out.reshape(grid.shape + (len(MODEL_CHANNELS),))
         # A "feasible" node with a non-finite value is treated as infeasible.
         bad = ~np.isfinite(values[..., :-1]).all(axis=-1)
@@ -494,20 +533,15 @@ class ResponseTable:
             filled = values[tuple(nearest)]
             values[..., :-1] = np.where(feasible[..., None], values[..., :-1],
                                         filled[..., :-1])
-        optimum = cls._build_optimum(model, grid, values)
+        optimum = cls._build_optimum(model, grid, values, directory)
         secs = time.perf_counter() - t0
         log.info("table: built %d nodes in %.1f s", n, secs)
         return cls(grid, values, optimum, model_identity(model), build_seconds=secs)
 
     @staticmethod
-    def _build_optimum(model: Any, grid: TableGrid, values: np.ndarray) -> np.ndarray:
-        s2, i2 = np.meshgrid(grid.nodes(0), grid.nodes(1), indexing="ij")
-        opt = model.optimum_at_slip(s2.ravel(), i2.ravel(),
-                                    eccentricity_bounds=tuple(grid.safety_eccentricity),
-                                    hook_height_bounds=tuple(grid.safety_hook_height))
-        e_opt = np.asarray(opt.eccentricity, dtype=np.float64).reshape(s2.shape)
-        h_opt = np.asarray(opt.hook_height, dtype=np.float64).reshape(s2.shape)
-        t_opt = np.asarray(opt.tractive_effort, dtype=np.float64).reshape(s2.shape)
+    def _build_optimum(model: Any, grid: TableGrid, values: np.ndarray,
+                       directory: Path | None = None) -> np.ndarray:
+        e_opt, h_opt, t_opt = (v.copy() for v in _safety_box_optimum(model, grid, directory))
         # The stored optimum must not be beaten by any feasible node inside the safety
         # box: multilinear interpolation inside the box is then bounded by it.
         e_nodes, h_nodes = grid.nodes(2), grid.nodes(3)
@@ -582,7 +616,7 @@ class ResponseTable:
                 warnings.warn(f"slope_env: table cache {path} unusable ({err!r}); rebuilding",
                               TableCacheWarning, stacklevel=2)
         log.info("table: building %s (%s nodes)", path.name, int(np.prod(grid.shape)))
-        table = cls.build(model, grid)
+        table = cls.build(model, grid, directory=directory)
         try:
             table.save(path)
         except OSError as err:
@@ -598,6 +632,59 @@ def table_key(model_key: str, grid: TableGrid) -> str:
 
 
 _CODE_HASHES: dict[str, str] = {}
+_OPTIMA: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _safety_box_optimum(model: Any, grid: TableGrid, directory: Path | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``model.optimum_at_slip`` over the safety box at the grid's (slope, slip) nodes.
+
+    The slowest part of a build, and shared by every grid with the same (slope, slip)
+    axes and safety box (e.g. the default and the wide variant), so it is memoised in
+    the process and, given a ``directory``, cached on disk (``optimum-<key>.npz``).
+    """
+    spec = grid.spec()
+    key_text = json.dumps({"model": model_identity(model), "format": TABLE_FORMAT,
+                           **{k: spec[k] for k in ("slope", "slip_ratio", "safety_eccentricity",
+                                                   "safety_hook_height")}}, sort_keys=True)
+    key = hashlib.sha256(key_text.encode()).hexdigest()[:20]
+    if key in _OPTIMA:
+        return _OPTIMA[key]
+    shape = grid.shape[:2]
+    path = Path(directory) / f"optimum-{key}.npz" if directory is not None else None
+    try:
+        if path is None:
+            raise FileNotFoundError
+        with np.load(path, allow_pickle=False) as z:
+            got = (z["e_opt"], z["h_opt"], z["t_opt"])
+        if not all(g.shape == shape and np.isfinite(g).all() for g in got):
+            raise ValueError("shape or values")
+        _OPTIMA[key] = got
+        return got
+    except FileNotFoundError:
+        pass
+    except Exception as err:  # noqa: BLE001 -- any unreadable file is recomputed
+        warnings.warn(f"slope_env: optimum cache {path} unusable ({err!r}); recomputing",
+                      TableCacheWarning, stacklevel=2)
+    s2, i2 = np.meshgrid(grid.nodes(0), grid.nodes(1), indexing="ij")
+    opt = model.optimum_at_slip(s2.ravel(), i2.ravel(),
+                                eccentricity_bounds=tuple(grid.safety_eccentricity),
+                                hook_height_bounds=tuple(grid.safety_hook_height))
+    got = tuple(np.asarray(v, dtype=np.float64).reshape(shape)
+                for v in (opt.eccentricity, opt.hook_height, opt.tractive_effort))
+    _OPTIMA[key] = got  # type: ignore[assignment]
+    if path is None:
+        return got  # type: ignore[return-value]
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, e_opt=got[0], h_opt=got[1], t_opt=got[2])
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except OSError as err:
+        log.warning("table: could not write optimum cache %s: %s", path, err)
+    return got  # type: ignore[return-value]
 
 
 def _module_closure(path: Path) -> list[Path]:

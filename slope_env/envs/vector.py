@@ -17,7 +17,7 @@ from ._core import (
     check_reset_options,
     make_setup,
 )
-from .table import CH, MODEL_CHANNELS, ResponseTable
+from .table import CH, MODEL_CHANNELS, ResponseTable, robust_solve
 
 __all__ = ["SlopeTractionVectorEnv"]
 
@@ -465,12 +465,10 @@ class SlopeTractionVectorEnv(VectorEnv):
                    for k in np.unique(self.soil_index)])
         feasible = feasible.copy()
         for idx, model in groups:
-            st = model.solve(slope=self.slope[idx], eccentricity=self.eccentricity[idx],
-                             hook_height=self.hook_height[idx], slip_ratio=self.slip_ratio[idx],
-                             on_infeasible="flag")
-            ok = np.asarray(st.feasible, dtype=bool).reshape(-1)
+            st = robust_solve(model, self.slope[idx], self.eccentricity[idx],
+                              self.hook_height[idx], self.slip_ratio[idx])
+            ok = st["feasible"]
             feasible[idx] = ok
             for name in MODEL_CHANNELS[:-1]:
-                col = np.asarray(getattr(st, name), dtype=np.float64).reshape(-1)
-                v[CH[name], idx] = np.where(ok, col, v[CH[name], idx])
+                v[CH[name], idx] = np.where(ok, st[name], v[CH[name], idx])
         return feasible
