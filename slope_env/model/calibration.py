@@ -10,7 +10,8 @@ enumerated; two continuous knobs are fitted by an optimiser:
   relaxed between its two readings (1: N/cm², 10: kPa).
 
 The objective is the sum of squared misses of P3–P6, each in units of its tolerance
-(a miss is the distance outside the paper's band or value). P1 and P2 are checked
+(a miss is the distance outside the paper's band or value), with P3 held inside its
+tolerance by a penalty (P3 is the claim honoured over P7). P1 and P2 are checked
 afterwards (they hold structurally). Run ``python -m slope_env.model.calibration`` to
 refit and print the residuals; the fitted values are pinned in
 :data:`slope_env.model.parameters.CALIBRATED`.
@@ -56,11 +57,18 @@ def misses(model: TractionModel) -> dict:
 
 
 def objective(model: TractionModel) -> float:
+    """Sum of squared misses of P3–P6, with P3 held inside its tolerance.
+
+    P3 (the paper's headline T_Dmax = 0.145 kN) is the claim the calibration honours
+    (P3 and P7 cannot both hold; see claims.md): leaving its ±15 % band costs a steep
+    penalty, so the fit trades P4–P6 only within it.
+    """
     m = misses(model)
-    return float(sum(m[k] ** 2 for k in ("P3", "P4", "P5", "P6")))
+    j = float(sum(m[k] ** 2 for k in ("P3", "P4", "P5", "P6")))
+    return j + 100.0 * max(0.0, abs(m["P3"]) - 1.0) ** 2
 
 
-def calibrate(base: ModelOptions, x0=(1.0, 2.0), verbose: bool = True, maxfev: int = 60):
+def calibrate(base: ModelOptions, x0=(1.4, 1.6), verbose: bool = True, maxfev: int = 30):
     """Fit (α, q) for the discrete choices in ``base``; returns (options, misses)."""
     names = list(KNOB_BOUNDS)
     bounds = [KNOB_BOUNDS[n] for n in names]
@@ -82,7 +90,7 @@ def calibrate(base: ModelOptions, x0=(1.0, 2.0), verbose: bool = True, maxfev: i
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--maxfev", type=int, default=60)
+    ap.add_argument("--maxfev", type=int, default=30)
     args = ap.parse_args(argv)
     results = []
     for pressure in ("mean", "peak"):

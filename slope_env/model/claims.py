@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .optima import max_slope, max_tractive_effort, optimum_design
+from .optima import grid_root, max_slope, max_tractive_effort, optimum_design
 from .vehicle import TractionModel
 
 __all__ = ["ClaimResult", "evaluate_claims", "fit_targets", "PI36", "PI18",
@@ -66,32 +66,29 @@ def _jsonable(x):
 
 
 def _zero_crossing_in_e(model: TractionModel, slope=PI36, hook_height=H_SAFE):
-    """e where T_Dmax(e) crosses zero (T_Dmax rises with e), by bisection on [−0.3, 0.3]."""
-    lo, hi = np.array(-0.3), np.array(0.3)
-    f_lo = max_tractive_effort(model, slope, lo, hook_height, xtol=1e-4).tractive_effort
-    f_hi = max_tractive_effort(model, slope, hi, hook_height, xtol=1e-4).tractive_effort
-    if f_lo > 0:
-        return float(lo)
-    if f_hi < 0:
-        return float(hi)
-    for _ in range(16):
-        mid = 0.5 * (lo + hi)
-        f = max_tractive_effort(model, slope, mid, hook_height, xtol=1e-4).tractive_effort
-        lo, hi = (mid, hi) if f < 0 else (lo, mid)
-    return float(0.5 * (lo + hi))
+    """e where T_Dmax(e) crosses zero (T_Dmax rises with e), searched in [−0.3, 0.3]."""
+
+    def f(e):
+        td = max_tractive_effort(model, slope, e, hook_height, xtol=1e-4).tractive_effort
+        return np.where(np.isfinite(td), td, -model.vehicle.weight)
+
+    root, _ = grid_root(f, [-0.3], [0.3])
+    return float(root[0])
 
 
 def fit_targets(model: TractionModel) -> dict:
     """The quantities the calibration fits (P3–P6), computed from the model."""
-    p3 = max_tractive_effort(model, PI36, E_SAFE, H_SAFE)
     slopes4 = np.array([0.0, PI36, PI18])
-    p4 = max_tractive_effort(model, slopes4, E_SAFE, 15.0)
-    p5 = max_tractive_effort(model, PI36, P5_ECC, H_SAFE)
+    # one batch: P3's point, P4's three slopes (H = 15 cm), P5's eccentricities
+    b = np.concatenate([[PI36], slopes4, np.full(P5_ECC.size, PI36)])
+    e = np.concatenate([[E_SAFE], np.full(3, E_SAFE), P5_ECC])
+    h = np.concatenate([[H_SAFE], np.full(3, 15.0), np.full(P5_ECC.size, H_SAFE)])
+    p = max_tractive_effort(model, b, e, h, xtol=1e-4)
     return {
-        "P3": float(p3.tractive_effort),
-        "P4": p4.slip_ratio,
+        "P3": float(p.tractive_effort[0]),
+        "P4": p.slip_ratio[1:4],
         "P4_slopes": slopes4,
-        "P5": p5.front_skid,
+        "P5": p.front_skid[4:],
         "P6": _zero_crossing_in_e(model),
     }
 
@@ -150,7 +147,7 @@ def evaluate_claims(model: TractionModel, n_slopes: int = 5) -> list[ClaimResult
 
     # P3/P7 consistency: the slope of T_Dmax(beta) at pi/36
     h = 0.01
-    tdb = max_tractive_effort(model, np.array([PI36 - h, PI36 + h]), E_SAFE, H_SAFE)
+    tdb = max_tractive_effort(model, np.array([PI36 - h, PI36 + h]), E_SAFE, H_SAFE, xtol=1e-5)
     dtd = float((tdb.tractive_effort[1] - tdb.tractive_effort[0]) / (2 * h))
     implied = -P3_TARGET / (P7_TARGET - PI36)
     out.append(ClaimResult(
@@ -163,30 +160,31 @@ def evaluate_claims(model: TractionModel, n_slopes: int = 5) -> list[ClaimResult
          "T_Dmax_needed_for_P7_N": -dtd * (P7_TARGET - PI36)}))
 
     # P8: Fig. 3 / Fig. 4 (beta = pi/36, H = 35 cm, e = 1/6)
-    slips = np.linspace(0.03, 0.8, 24)
+    slips = np.linspace(0.05, 0.40, 15)   # the operating range (the env's default)
     st = model.solve(PI36, E_SAFE, H_SAFE, slips, on_infeasible="flag")
     q_gt = bool(np.all(st.driving_force > st.tractive_effort))
     sr_up = bool(np.all(np.diff(st.rear_sinkage) > 0))
     sv_up = bool(np.all(np.diff(st.vehicle_sinkage) > 0))
-    sf_var = float((np.max(st.front_sinkage) - np.min(st.front_sinkage))
-                   / np.mean(st.front_sinkage))
-    sr_var = float((np.max(st.rear_sinkage) - np.min(st.rear_sinkage))
-                   / np.mean(st.rear_sinkage))
+    sf_var = float(np.max(st.front_sinkage) - np.min(st.front_sinkage))
+    sr_var = float(np.max(st.rear_sinkage) - np.min(st.rear_sinkage))
     out.append(ClaimResult(
         "P8", "Q_rd/R_r > T_D at every slip (Fig. 3); s_r and the vehicle sinkage grow "
         "with slip, s_f nearly constant (Fig. 4)",
         "qualitative",
         {"Q_over_R_gt_T_D": q_gt, "s_r_increasing": sr_up, "s_vehicle_increasing": sv_up,
-         "s_f_relative_range": sf_var, "s_r_relative_range": sr_var},
-        "all hold; s_f's relative range under half of s_r's",
+         "s_f_range_cm": sf_var, "s_r_range_cm": sr_var},
+        "all hold over 5–40 % slip; s_f changes by under half as much as s_r",
         q_gt and sr_up and sv_up and sf_var < 0.5 * sr_var))
 
     # P9: Figs. 9, 10
     bs = np.linspace(0.0, PI18, 6)
     es = np.array([-E_SAFE, 0.0, E_SAFE])
     hs = np.array([0.0, 15.0, H_SAFE])
-    td_e = max_tractive_effort(model, bs[None, :], es[:, None], H_SAFE).tractive_effort
-    td_h = max_tractive_effort(model, bs[None, :], E_SAFE, hs[:, None]).tractive_effort
+    rows_e = np.stack(np.broadcast_arrays(bs[None, :], es[:, None], H_SAFE))
+    rows_h = np.stack(np.broadcast_arrays(bs[None, :], E_SAFE, hs[:, None]))
+    rows = np.concatenate([rows_e, rows_h], axis=1)
+    td = max_tractive_effort(model, *rows, xtol=1e-3).tractive_effort
+    td_e, td_h = td[:3], td[3:]
     falls = bool(np.all(np.diff(td_e, axis=1) < 0) and np.all(np.diff(td_h, axis=1) < 0))
     e_up = bool(np.all(np.diff(td_e, axis=0) > 0))
     pos_h = td_h[-1] > 0

@@ -262,14 +262,15 @@ class ModelOptions:
 # Muro's law states it with the mean contact pressure in kPa.
 LITERAL = ModelOptions(name="literal")
 
-# Calibrated default: V_p = α R ω sin θ_f and p in the slip-sinkage law in units of
-# N/cm² / q, with (α, q) fitted to P3–P6 by ``python -m slope_env.model.calibration``
-# (Nelder–Mead; residuals printed there and in docs/reproduction/claims.md).
+# Calibrated default: V_p = α R ω sin θ_f (the rim's normal speed at entry, scaled) and
+# the peak normal stress in the slip-sinkage law in units of (1/q) N/cm², with (α, q)
+# fitted to P3–P6 by ``python -m slope_env.model.calibration`` (Nelder–Mead over both
+# discrete pressure choices; its output is docs/reproduction/calibration.log).
 CALIBRATED = ModelOptions(
     penetration_speed="entry",
-    penetration_speed_factor=1.38,
-    slip_sinkage_pressure="mean",
-    slip_sinkage_pressure_scale=1.55,
+    penetration_speed_factor=1.897,
+    slip_sinkage_pressure="peak",
+    slip_sinkage_pressure_scale=1.107,
     name="calibrated",
 )
 

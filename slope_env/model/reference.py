@@ -11,9 +11,10 @@ themselves are shared (``wheels``' pointwise functions). About 0.2 s per point.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
-from scipy.integrate import quad
+from scipy.integrate import IntegrationWarning, quad
 from scipy.optimize import brentq, fsolve
 
 from .vehicle import TractionModel, resultant_angle
@@ -136,8 +137,16 @@ def reference_solve(model: TractionModel, slope: float, eccentricity: float,
     W, D, hg = v.weight, v.wheelbase, v.cg_height
     beta, e, h, slip = map(float, (slope, eccentricity, hook_height, slip_ratio))
 
+    lower = np.array([1e-5, 1e-5, -0.95, 1.0])
+    upper = np.array([1.4, 1.4, -1e-9, W * math.cos(beta) - 1.0])
+
     def state(x):
-        th_r, th_f, skid, w_r = map(float, x)
+        # MINPACK steps freely: evaluate at the nearest admissible point and add the
+        # distance to it, so the iteration is pushed back into the physical domain
+        x = np.asarray(x, float)
+        xc = np.clip(x, lower, upper)
+        penalty = float(np.sum(np.abs(x - xc) / (upper - lower)))
+        th_r, th_f, skid, w_r = map(float, xc)
         rear = _rear(model, th_r, slip)
         front = _front(model, th_f, skid, slip)
         w_f = W * math.cos(beta) - w_r                                               # (6)
@@ -156,8 +165,8 @@ def reference_solve(model: TractionModel, slope: float, eccentricity: float,
         m7 = (w_f * D * ct + l_f * D * st - W * math.cos(beta) * arm * ct + h * t_d * ct
               - (v.hitch_distance - D / 2) * t_d * st
               + W * math.sin(beta) * (hg / ct + arm * st))                            # (7)
-        res = [(rear["vertical"] - w_r) / W, (front["vertical"] - w_f) / W,
-               front["torque"] / (W * v.front_radius), m7 / (W * D)]
+        res = [(rear["vertical"] - w_r) / W + penalty, (front["vertical"] - w_f) / W + penalty,
+               front["torque"] / (W * v.front_radius) + penalty, m7 / (W * D) + penalty]
         out = {"tractive_effort": t_d, "rear_load": w_r, "front_load": w_f,
                "rear_sinkage": s_r, "front_sinkage": s_f, "front_skid": skid,
                "inclination": th_t, "driving_force": q / v.rear_radius,
@@ -171,11 +180,18 @@ def reference_solve(model: TractionModel, slope: float, eccentricity: float,
     for load, soil, width, radius in ((w_r0, model.rear_soil, v.rear_width, v.rear_radius),
                                       (w_f0, model.front_soil, v.front_width, v.front_radius)):
         k = loading_modulus(soil, width)
-        s0 = (load / (1.5 * width * k * math.sqrt(2 * radius))) ** (1 / (soil.n + 0.5))
-        guess.append(math.acos(max(1 - s0 / radius, 0.2)))
+        xi, th = 1.0, 0.3
+        for _ in range(4):  # the plate law with the speed factor at the guessed angle
+            s0 = (load / (1.5 * width * xi * k * math.sqrt(2 * radius))) ** (1 / (soil.n + 0.5))
+            th = math.acos(max(1 - s0 / radius, 0.2))
+            xi = _xi(model, soil, th, v.rear_peripheral_speed,
+                     v.rear_peripheral_speed * (1 - slip))
+        guess.append(th)
     x0 = [guess[0], guess[1], 0.6 * (math.cos(guess[1]) - 1), w_r0]
-    x, info, ier, msg = fsolve(lambda x: state(x)[0], x0, full_output=True, xtol=1e-12)
-    res, out = state(x)
+    with warnings.catch_warnings():  # quad's accuracy notes; the residual is checked below
+        warnings.simplefilter("ignore", IntegrationWarning)
+        x, info, ier, msg = fsolve(lambda x: state(x)[0], x0, full_output=True, xtol=1e-12)
+        res, out = state(x)
     if ier != 1 or max(abs(r) for r in res) > 1e-8:
         raise RuntimeError(f"reference solve failed at {(beta, e, h, slip)}: {msg}")
     out["residual"] = max(abs(r) for r in res)

@@ -77,7 +77,7 @@ def batched_newton(
             break
         # chord-Newton: a point keeps its Jacobian while its residual falls fast
         norm = np.max(np.abs(r), axis=1)
-        fresh = (it <= 2) | (age[active] >= 3) | (norm > 0.2 * last_norm[active])
+        fresh = (it == 1) | (age[active] >= 4) | (norm > 0.2 * last_norm[active])
         if np.any(fresh):
             sub, xs, rs = active[fresh], xa[fresh], r[fresh]
             jac = np.empty((sub.size, m, m))

@@ -185,7 +185,7 @@ class TractionModel:
     """
 
     # Newton tolerance on the scaled residuals, iterations, and unknowns' box
-    tol = 1e-11
+    tol = 1e-10
     maxiter = 60
 
     def __init__(self, vehicle: VehicleParams = PAPER_VEHICLE,
@@ -203,6 +203,7 @@ class TractionModel:
         self.vehicle, self.front_soil, self.rear_soil, self.options = (
             vehicle, front_soil, rear_soil, options)
         self.cache_key = parameters_key(vehicle, front_soil, rear_soil, options)
+        self._predictor = None  # coarse pre-solved grid for initial guesses (lazy)
 
     def optimum_at_slip(self, slope, slip_ratio, eccentricity_bounds=(-1.0 / 6.0, 1.0 / 6.0),
                         hook_height_bounds=(0.0, 35.0)):
@@ -311,10 +312,48 @@ class TractionModel:
         skid = 0.6 * (np.cos(theta[1]) - 1.0)
         return np.stack([theta[0], theta[1], skid, w_r], axis=-1)
 
+    # ---------------------------------------------------------------- predictor
+    # Newton converges in a few steps from a guess within ~1e-2 of the root: solve a coarse
+    # grid over the operating range once per model and interpolate the unknowns from it.
+    _PRED_AXES = (np.linspace(0.0, 0.3, 4), np.linspace(-0.3, 0.3, 5),
+                  np.linspace(0.0, 60.0, 4), np.array([0.01, 0.04, 0.1, 0.2, 0.35, 0.55, 0.9]))
+
+    def _predict(self, inp):
+        if self._predictor is None:
+            self._predictor = False  # re-entrancy: the grid itself is solved without it
+            axes = self._PRED_AXES
+            grid = np.meshgrid(*axes, indexing="ij")
+            st = self.solve(*grid, on_infeasible="flag")
+            self._predictor = np.stack([st.rear_entry_angle, st.front_entry_angle,
+                                        st.front_skid, st.rear_load], axis=-1)
+        if self._predictor is False:
+            return np.full((inp["slope"].size, 4), np.nan)
+        table = self._predictor
+        idx, frac = [], []
+        for ax, name in zip(self._PRED_AXES, ("slope", "eccentricity", "hook_height",
+                                              "slip_ratio"), strict=True):
+            x = np.clip(inp[name], ax[0], ax[-1])
+            k = np.clip(np.searchsorted(ax, x) - 1, 0, ax.size - 2)
+            idx.append(k)
+            frac.append((x - ax[k]) / (ax[k + 1] - ax[k]))
+        out = np.zeros((inp["slope"].size, 4))
+        for corner in range(16):
+            bits = [(corner >> d) & 1 for d in range(4)]
+            w = np.ones(inp["slope"].size)
+            for d in range(4):
+                w = w * (frac[d] if bits[d] else 1.0 - frac[d])
+            out += w[:, None] * table[idx[0] + bits[0], idx[1] + bits[1], idx[2] + bits[2],
+                                      idx[3] + bits[3]]
+        return out  # NaN where a corner is infeasible: the static guess is used there
+
     # ---------------------------------------------------------------- solve
     def solve(self, slope, eccentricity, hook_height, slip_ratio,
-              on_infeasible: str = "raise") -> VehicleState:
+              on_infeasible: str = "raise", initial: VehicleState | None = None) -> VehicleState:
         """Steady state at operating points (β rad, e -, H cm, i_rd -), broadcast.
+
+        ``initial``: a nearby solved state (broadcastable to the inputs) to start the
+        iteration from (its feasible points; the static guess elsewhere). It changes the
+        work done, not the answer.
 
         Parameters
         ----------
@@ -346,6 +385,16 @@ class TractionModel:
         inp_all = {n: a.ravel() for n, a in zip(names, arrays, strict=True)}
         npts = inp_all["slope"].size
         x0 = self._initial_guess(inp_all)
+        if npts > 0:
+            pred = self._predict(inp_all)
+            use = np.all(np.isfinite(pred), axis=1)
+            x0[use] = pred[use]
+        if initial is not None:
+            warm = np.stack([np.broadcast_to(np.asarray(getattr(initial, f), float), shape).ravel()
+                             for f in ("rear_entry_angle", "front_entry_angle", "front_skid",
+                                       "rear_load")], axis=-1)
+            use = np.all(np.isfinite(warm), axis=1)
+            x0[use] = warm[use]
         W = self.vehicle.weight
         lower = np.stack([np.full(npts, 1e-5), np.full(npts, 1e-5), np.full(npts, -0.95),
                           np.full(npts, 1e-7 * W)], axis=-1)
