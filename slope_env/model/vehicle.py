@@ -57,11 +57,12 @@ class InfeasibleStateError(ValueError):
     """The model has no steady state at the requested operating point(s)."""
 
 
-def resultant_angle(load, compaction, torque, radius: float, iterations: int = 5):
+def resultant_angle(load, compaction, torque, radius: float, iterations: int = 4):
     """θ_red with tan θ = L / (W − Q sin θ / R): the ground reaction through the axle."""
     load = np.asarray(load, float)
     f_t = np.asarray(torque, float) / radius
     theta = np.arctan2(compaction, np.maximum(load, 1e-12))
+    theta = np.arctan2(compaction, np.maximum(load - f_t * np.sin(theta), 1e-12))
     for _ in range(iterations):
         g = (load - f_t * np.sin(theta)) * np.sin(theta) - compaction * np.cos(theta)
         dg = (load * np.cos(theta) - f_t * np.sin(2 * theta) + compaction * np.sin(theta))

@@ -161,16 +161,20 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
 
     zero = np.zeros_like(theta_f)
     tf, sl, xn = theta_f[..., None], slip_ratio[..., None], xi[..., None]
-    vertical = np.zeros_like(theta_f)
-    torque = np.zeros_like(theta_f)
-    for ahead, (th, wt) in ((True, _segment(zero, theta_f, n_q)),
-                            (False, _segment(-theta_r, zero, max(n_q // 2, 4)))):
-        sigma = (_loading_stress(th, tf, xn, k_l, soil.n, radius) if ahead else
-                 _rebound_stress(th, sigma_m[..., None], k_u, soil.n_r, radius))
-        j = slippage_driven(th, tf, sl, radius)
-        tau = (soil.m_c + soil.m_f * sigma) * -np.expm1(-soil.a * j)      # eq (9)
-        vertical += np.einsum("...k,...k->...", sigma * np.cos(th) + tau * np.sin(th), wt)
-        torque += np.einsum("...k,...k->...", tau, wt)
+    # one node array: [behind the bottom point | ahead of it]
+    n_b = max(n_q // 2, 4)
+    th_b, w_b = _segment(-theta_r, zero, n_b)
+    th_a, w_a = _segment(zero, theta_f, n_q)
+    th = np.concatenate([th_b, th_a], axis=-1)
+    wt = np.concatenate([w_b, w_a], axis=-1)
+    c, sn = np.cos(th), np.sin(th)
+    sigma = xn * k_l * np.maximum(radius * (c - np.cos(tf)), 0.0) ** soil.n  # loading law
+    sigma[..., :n_b] = np.maximum(
+        sigma_m[..., None] - k_u * (radius * (1.0 - c[..., :n_b])) ** soil.n_r, 0.0)
+    j = radius * ((tf - th) - (1.0 - sl) * (np.sin(tf) - sn))                 # eq (8)
+    tau = (soil.m_c + soil.m_f * sigma) * -np.expm1(-soil.a * j)             # eq (9)
+    vertical = np.einsum("...k,...k->...", sigma * c + tau * sn, wt)
+    torque = np.einsum("...k,...k->...", tau, wt)
     vertical = 2.0 * width * radius * vertical
     torque = 2.0 * width * radius**2 * torque                              # eq (10)
     j_exit = slippage_driven(-theta_r, theta_f, slip_ratio, radius)
@@ -234,34 +238,31 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     sm, jp, tp, jq = sigma_m[..., None], j_p[..., None], tau_p[..., None], j_q[..., None]
     zero = np.zeros_like(theta_f)
     theta_q0 = np.clip(theta_q, 0.0, theta_p)
-    vertical = np.zeros_like(theta_f)
-    torque = np.zeros_like(theta_f)
-    # segments between the bottom point and the state changes θ_q, θ_p (each ahead of the
-    # bottom point is in one shear state; behind it the state changes at θ_q if θ_q < 0)
-    for part, (th, wt) in (
-        ("behind", _segment(-theta_r, zero, max(n_q // 2, 4))),
-        ("reverse", _segment(zero, theta_q0, n_q)),      # eq (14) / (15)
-        ("unloading", _segment(theta_q0, theta_p, n_q)),  # eq (13)
-        ("loading", _segment(theta_p, theta_f, n_q)),    # eq (12)
-    ):
-        if part == "behind":
-            sigma = _rebound_stress(th, sm, k_u, soil.n_r, radius)
-        else:
-            sigma = _loading_stress(th, tf, xn, k_l, soil.n, radius)
-        j = slippage_towed(th, tf, sk, radius)
-        strength = soil.m_c + soil.m_f * sigma
-        if part == "loading":
-            tau = strength * -np.expm1(-soil.a * np.maximum(j, 0.0))                 # (12)
-        elif part == "unloading":
-            tau = tp - soil.k_0 * np.maximum(jp - j, 0.0) ** soil.n_0                # (13)
-        elif part == "reverse":
-            tau = -strength * -np.expm1(-soil.a * np.maximum(jq - j, 0.0))           # (14)
-        else:
-            tau = np.where(
-                j >= jq, tp - soil.k_0 * np.maximum(jp - j, 0.0) ** soil.n_0,
-                -strength * -np.expm1(-soil.a * np.maximum(jq - j, 0.0)))
-        vertical += np.einsum("...k,...k->...", sigma * np.cos(th) + tau * np.sin(th), wt)
-        torque += np.einsum("...k,...k->...", tau, wt)
+    # one node array: [behind the bottom point | reverse reloading (eq 14/15) |
+    # unloading (eq 13) | loading (eq 12)]; ahead of the bottom point each segment is in
+    # one shear state, behind it the state changes at θ_q if θ_q < 0
+    n_b = max(n_q // 2, 4)
+    segs = [_segment(-theta_r, zero, n_b), _segment(zero, theta_q0, n_q),
+            _segment(theta_q0, theta_p, n_q), _segment(theta_p, theta_f, n_q)]
+    th = np.concatenate([t for t, _ in segs], axis=-1)
+    wt = np.concatenate([w for _, w in segs], axis=-1)
+    b, r, u = slice(0, n_b), slice(n_b, n_b + n_q), slice(n_b + n_q, n_b + 2 * n_q)
+    ld = slice(n_b + 2 * n_q, None)
+    c, sn = np.cos(th), np.sin(th)
+    sigma = xn * k_l * np.maximum(radius * (c - np.cos(tf)), 0.0) ** soil.n  # loading law
+    sigma[..., b] = np.maximum(sm - k_u * (radius * (1.0 - c[..., b])) ** soil.n_r, 0.0)
+    j = radius * ((tf - th) - (np.sin(tf) - sn) / (1.0 + sk))                 # eq (11)
+    strength = soil.m_c + soil.m_f * sigma
+    tau = np.empty_like(th)
+    tau[..., ld] = strength[..., ld] * -np.expm1(-soil.a * np.maximum(j[..., ld], 0.0))  # (12)
+    tau[..., u] = tp - soil.k_0 * np.maximum(jp - j[..., u], 0.0) ** soil.n_0           # (13)
+    tau[..., r] = -strength[..., r] * -np.expm1(-soil.a * np.maximum(jq - j[..., r], 0.0))
+    jb = j[..., b]
+    tau[..., b] = np.where(
+        jb >= jq, tp - soil.k_0 * np.maximum(jp - jb, 0.0) ** soil.n_0,
+        -strength[..., b] * -np.expm1(-soil.a * np.maximum(jq - jb, 0.0)))
+    vertical = np.einsum("...k,...k->...", sigma * c + tau * sn, wt)
+    torque = np.einsum("...k,...k->...", tau, wt)
     vertical = 2.0 * width * radius * vertical
     torque = 2.0 * width * radius**2 * torque                             # eq (16)
     j_exit = slippage_towed(-theta_r, theta_f, skid, radius)
