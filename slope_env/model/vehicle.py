@@ -313,6 +313,111 @@ class TractionModel:
         skid = 0.6 * (np.cos(theta[1]) - 1.0)
         return np.stack([theta[0], theta[1], skid, w_r], axis=-1)
 
+    # ---------------------------------------------------------------- single wheels
+    def rear_wheel(self, load, slip_ratio) -> dict:
+        """The driven rear axle alone under an axle load W_r (N) at slip i_rd (eqs 8–10, 18).
+
+        Solves the vertical balance of the rim stresses for the entry angle and returns
+        arrays (broadcast shape): ``entry_angle``, ``exit_angle`` (rad), ``static_sinkage``,
+        ``slip_sinkage``, ``sinkage`` (cm), ``torque`` Q_rd (N·cm), ``driving_force``
+        Q_rd/R_r, ``compaction`` L_rcd, ``resultant_angle`` θ_red, ``speed_factor`` ξ,
+        ``residual`` (vertical balance / W_r) and ``stresses``: a function θ ↦ (σ, τ)
+        in N/cm² for one point (scalar inputs).
+        """
+        v, o = self.vehicle, self.options
+        load, slip = np.broadcast_arrays(np.asarray(load, float), np.asarray(slip_ratio, float))
+        if np.any(load <= 0) or not np.all(np.isfinite(load)):
+            raise ValueError("load: an axle load must be finite and > 0 N")
+        if np.any((slip <= 0) | (slip >= 1)):
+            raise ValueError("slip_ratio: must lie in (0, 1) for a driven wheel")
+        shape = load.shape
+        w, i = load.ravel(), slip.ravel()
+
+        def fun(x, active):
+            return ((self._rear(x[:, 0], i[active], w[active])["wheel"].vertical - w[active])
+                    / w[active])[:, None]
+
+        x0 = self._initial_guess({"slope": np.zeros_like(w), "eccentricity": np.zeros_like(w),
+                                  "slip_ratio": i})[:, :1]
+        res = batched_newton(fun, x0, np.array([1e-5]), np.array([1.4]), np.array([0.1]),
+                             np.array([1e-7]), tol=1e-12, maxiter=self.maxiter)
+        if not np.all(res.converged):
+            raise InfeasibleStateError("rear wheel: the vertical balance did not converge")
+        th = res.x[:, 0]
+        rear = self._rear(th, i, w)
+        wheel = rear["wheel"]
+        s0 = v.rear_radius * (1.0 - np.cos(th))
+        ss = slip_sinkage(wheel, w, self.rear_soil, v.rear_width, o)
+        comp = compaction_resistance(s0 + ss, self.rear_soil, v.rear_width, rear["xi"])
+        out = {"entry_angle": th, "exit_angle": wheel.exit_angle, "static_sinkage": s0,
+               "slip_sinkage": ss, "sinkage": s0 + ss, "torque": wheel.torque,
+               "driving_force": wheel.torque / v.rear_radius, "compaction": comp,
+               "resultant_angle": resultant_angle(w, comp, wheel.torque, v.rear_radius),
+               "speed_factor": rear["xi"], "residual": (wheel.vertical - w) / w}
+        out = {k: a.reshape(shape) for k, a in out.items()}
+        if th.size == 1:
+            from .wheels import driven_wheel_stresses
+
+            args = (float(th[0]), float(i[0]), self.rear_soil, v.rear_width, v.rear_radius,
+                    float(rear["xi"][0]), o)
+            out["stresses"] = lambda theta: driven_wheel_stresses(theta, *args)
+        return out
+
+    def front_wheel(self, load, slip_ratio=0.2) -> dict:
+        """The towed front axle alone in unpowered rolling under an axle load W_f (N).
+
+        Finds the entry angle and the skid i_f0 with Q_fb = 0 and the vertical balance
+        (eqs 11–17). ``slip_ratio`` (the rear wheel's) sets the vehicle speed
+        V = R_r ω_r (1 − i_rd), which the speed factor may depend on. Returns arrays:
+        ``skid``, ``entry_angle``, ``exit_angle``, ``static_sinkage``, ``slip_sinkage``,
+        ``sinkage``, ``compaction`` L_fcb, ``resultant_angle`` θ_feb, ``speed_factor``,
+        ``residual`` (the larger of the relative vertical balance and Q_fb / (W_f R_f)),
+        and ``stresses`` (θ ↦ (σ, τ), N/cm², for one point).
+        """
+        v, o = self.vehicle, self.options
+        load, slip = np.broadcast_arrays(np.asarray(load, float), np.asarray(slip_ratio, float))
+        if np.any(load <= 0) or not np.all(np.isfinite(load)):
+            raise ValueError("load: an axle load must be finite and > 0 N")
+        shape = load.shape
+        w, i = load.ravel(), slip.ravel()
+
+        def fun(x, active):
+            f = self._front(x[:, 0], x[:, 1], i[active])["wheel"]
+            return np.stack([(f.vertical - w[active]) / w[active],
+                             f.torque / (w[active] * v.front_radius)], axis=-1)
+
+        g = self._initial_guess({"slope": np.zeros_like(w), "eccentricity": np.zeros_like(w),
+                                 "slip_ratio": i})
+        k = self.front_soil.k_c / v.front_width + self.front_soil.k_phi
+        s = (w / (1.5 * v.front_width * k * np.sqrt(2 * v.front_radius))) ** (
+            1 / (self.front_soil.n + 0.5))
+        th0 = np.arccos(np.clip(1 - s / v.front_radius, 0.2, 1.0))
+        x0 = np.stack([np.where(np.isfinite(th0), th0, g[:, 1]), 0.6 * (np.cos(th0) - 1)], -1)
+        res = batched_newton(fun, x0, np.array([1e-5, -0.95]), np.array([1.4, -1e-9]),
+                             np.array([0.1, 0.05]), np.array([1e-7, 1e-8]), tol=1e-12,
+                             maxiter=self.maxiter)
+        if not np.all(res.converged):
+            raise InfeasibleStateError("front wheel: no unpowered rolling state found")
+        th, skid = res.x[:, 0], res.x[:, 1]
+        front = self._front(th, skid, i)
+        wheel = front["wheel"]
+        s0 = v.front_radius * (1.0 - np.cos(th))
+        ss = slip_sinkage(wheel, w, self.front_soil, v.front_width, o)
+        comp = compaction_resistance(s0 + ss, self.front_soil, v.front_width, front["xi"])
+        out = {"skid": skid, "entry_angle": th, "exit_angle": wheel.exit_angle,
+               "static_sinkage": s0, "slip_sinkage": ss, "sinkage": s0 + ss,
+               "compaction": comp, "resultant_angle": np.arctan2(comp, w),
+               "speed_factor": front["xi"],
+               "residual": np.max(np.abs(res.residual), axis=1)}
+        out = {k: a.reshape(shape) for k, a in out.items()}
+        if th.size == 1:
+            from .wheels import towed_wheel_stresses
+
+            args = (float(th[0]), float(skid[0]), self.front_soil, v.front_width,
+                    v.front_radius, float(front["xi"][0]), o)
+            out["stresses"] = lambda theta: towed_wheel_stresses(theta, *args)
+        return out
+
     # ---------------------------------------------------------------- predictor
     # Newton converges in a few steps from a guess within ~1e-2 of the root: solve a coarse
     # grid over the operating range once per model and interpolate the unknowns from it.

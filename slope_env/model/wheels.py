@@ -35,6 +35,8 @@ __all__ = [
     "towed_wheel",
     "compaction_resistance",
     "slip_sinkage",
+    "driven_wheel_stresses",
+    "towed_wheel_stresses",
 ]
 
 
@@ -295,3 +297,39 @@ def slip_sinkage(wheel: WheelForces, load, soil: SoilParams, width: float,
         p = np.maximum(wheel.peak_stress, 0.0)
     p = options.slip_sinkage_pressure_scale * p
     return soil.c_0 * p**soil.c_1 * wheel.exit_slippage**soil.c_2
+
+
+def driven_wheel_stresses(theta, theta_f, slip_ratio, soil: SoilParams, width: float,
+                          radius: float, xi, options: ModelOptions):
+    """σ(θ), τ(θ) (N/cm²) of the driven wheel at central angles θ (eqs 8, 9)."""
+    theta = np.asarray(theta, float)
+    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
+    sinkage = radius * (1.0 - np.cos(theta_f))
+    sigma_m = xi * k_l * sinkage**soil.n
+    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    inside = (theta >= -theta_r) & (theta <= theta_f)
+    sigma = _normal_stress(theta, theta_f, xi, k_l, soil.n, sigma_m, k_u, soil.n_r, radius)
+    j = slippage_driven(theta, theta_f, slip_ratio, radius)
+    tau = (soil.m_c + soil.m_f * sigma) * -np.expm1(-soil.a * j)
+    return np.where(inside, sigma, 0.0), np.where(inside, tau, 0.0)
+
+
+def towed_wheel_stresses(theta, theta_f, skid, soil: SoilParams, width: float, radius: float,
+                         xi, options: ModelOptions):
+    """σ(θ), τ(θ) (N/cm²) of the towed wheel at central angles θ (eqs 11–15)."""
+    theta = np.asarray(theta, float)
+    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
+    sinkage = radius * (1.0 - np.cos(theta_f))
+    sigma_m = xi * k_l * sinkage**soil.n
+    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    theta_p = (np.arccos(1.0 + skid) if 1.0 + skid > np.cos(theta_f) else theta_f)
+    j_p = float(slippage_towed(theta_p, theta_f, skid, radius))
+    sigma_p = float(_loading_stress(theta_p, theta_f, xi, k_l, soil.n, radius))
+    tau_p = (soil.m_c + soil.m_f * sigma_p) * -np.expm1(-soil.a * max(j_p, 0.0))
+    j_q = j_p - (tau_p / soil.k_0) ** (1.0 / soil.n_0)
+    sigma = _normal_stress(theta, theta_f, xi, k_l, soil.n, sigma_m, k_u, soil.n_r, radius)
+    j, loading, unloading, reverse = _towed_shear(theta, theta_f, skid, sigma, soil, radius,
+                                                  j_p, tau_p, j_q)
+    tau = np.where(theta >= theta_p, loading, np.where(j >= j_q, unloading, reverse))
+    inside = (theta >= -theta_r) & (theta <= theta_f)
+    return np.where(inside, sigma, 0.0), np.where(inside, tau, 0.0)

@@ -170,3 +170,46 @@ def test_operating_range_is_finite_or_documented_error(beta, e, h, i):
                  "front_sinkage", "front_skid", "inclination", "residual"):
         assert np.isfinite(getattr(s, name)), name
     assert float(s.residual) <= 1e-6
+
+
+def test_single_wheels_match_the_vehicle_state(model):
+    s = model.solve(PI36, 1 / 6, 35.0, 0.25)
+    rear = model.rear_wheel(s.rear_load, 0.25)
+    assert abs(float(rear["residual"])) < 1e-9
+    assert float(rear["sinkage"]) == pytest.approx(float(s.rear_sinkage), rel=1e-7)
+    assert float(rear["compaction"]) == pytest.approx(float(s.rear_compaction), rel=1e-7)
+    assert float(rear["resultant_angle"]) == pytest.approx(float(s.rear_resultant_angle),
+                                                           rel=1e-7)
+    assert float(rear["static_sinkage"]) + float(rear["slip_sinkage"]) == pytest.approx(
+        float(rear["sinkage"]))
+    front = model.front_wheel(s.front_load, 0.25)
+    assert float(front["residual"]) < 1e-9
+    assert float(front["skid"]) == pytest.approx(float(s.front_skid), abs=1e-8)
+    assert float(front["sinkage"]) == pytest.approx(float(s.front_sinkage), rel=1e-7)
+
+
+def test_stress_distributions_integrate_to_the_wheel_forces(model):
+    from scipy.integrate import quad
+
+    v = model.vehicle
+    rear = model.rear_wheel(3000.0, 0.2)
+    lo, hi = -float(rear["exit_angle"]), float(rear["entry_angle"])
+
+    def sig(t):
+        return float(rear["stresses"](t)[0])
+
+    def tau(t):
+        return float(rear["stresses"](t)[1])
+
+    vert = quad(lambda t: sig(t) * np.cos(t) + tau(t) * np.sin(t), lo, hi, points=[0.0])[0]
+    torque = quad(tau, lo, hi, points=[0.0])[0]
+    assert 2 * v.rear_width * v.rear_radius * vert == pytest.approx(3000.0, rel=1e-4)
+    assert 2 * v.rear_width * v.rear_radius**2 * torque == pytest.approx(
+        float(rear["torque"]), rel=1e-4)
+    front = model.front_wheel(2500.0)
+    lo, hi = -float(front["exit_angle"]), float(front["entry_angle"])
+    tq = quad(lambda t: float(front["stresses"](t)[1]), lo, hi, points=[0.0], limit=200)[0]
+    # unpowered rolling: the shear's torque about the axle vanishes (eq 16 = 0)
+    assert abs(tq) * 2 * v.front_width * v.front_radius**2 < 1e-3 * 2500.0 * v.front_radius
+    sig_f, tau_f = front["stresses"](np.linspace(lo, hi, 50))
+    assert np.all(sig_f >= 0) and np.any(tau_f > 0) and np.any(tau_f < 0)  # three states
