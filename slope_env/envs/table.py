@@ -309,15 +309,14 @@ class Interpolator:
         base = self._strides_row @ k
         if not isinstance(offset, int) or offset:
             base += offset
-        gf = np.empty((4, 2, n), dtype=np.float32)
-        gf[:, 1] = x
-        np.subtract(1.0, x, out=gf[:, 0])
-        p01 = gf[0][:, None, :] * gf[1][None, :, :]
-        p23 = gf[2][:, None, :] * gf[3][None, :, :]
-        w = (p01.reshape(4, 1, n) * p23.reshape(1, 4, n)).reshape(16, n)
+        gf = np.empty((n, 4, 2), dtype=np.float32)
+        gf[:, :, 1] = x.T
+        np.subtract(1.0, gf[:, :, 1], out=gf[:, :, 0])
+        p01 = gf[:, 0, :, None] * gf[:, 1, None, :]
+        p23 = gf[:, 2, :, None] * gf[:, 3, None, :]
+        w = (p01.reshape(n, 4, 1) * p23.reshape(n, 1, 4)).reshape(n, 1, 16)
         rows = np.take(self.blocks, base[:, None] + self._offsets4, axis=0)
-        rows = rows.reshape(n, 16, -1)
-        out = np.matmul(w.T[:, None, :], rows)
+        out = np.matmul(w, rows.reshape(n, 16, -1))
         return np.array(out[:, 0, :].T, dtype=np.float64, order="C")
 
     @property
