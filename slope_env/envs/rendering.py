@@ -131,12 +131,12 @@ class Renderer:
                                 head_width=5, head_length=5, color=colour,
                                 length_includes_head=True, zorder=9))
         tip = hook + length * direction
-        ax.text(tip[0] - 2, tip[1] + 5, f"T_D = {td:.0f} N", color=colour, fontsize=9,
+        ax.text(tip[0] - 2, tip[1] - 10, f"T_D = {td:.0f} N", color=colour, fontsize=9,
                 ha="center", zorder=10)
         ax.text(g[0] + 5, g[1] + 3, f"G (e = {info['eccentricity']:+.3f})", fontsize=8,
                 zorder=10)
-        ax.text(hook[0] - 4, hook[1] + 3, f"F (H = {info['hook_height']:.1f} cm)", fontsize=8,
-                ha="right", zorder=10)
+        ax.text(hook[0], hook[1] + 5, f"F (H = {info['hook_height']:.1f} cm)", fontsize=8,
+                ha="center", zorder=10)
         for p, s, name in ((p_r, info["rear_sinkage"], "s_r"),
                            (p_f, info["front_sinkage"], "s_f")):
             ax.text(p[0], p[1] - v.rear_radius - 9, f"{name} = {s:.2f} cm", fontsize=8,
