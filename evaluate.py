@@ -15,11 +15,9 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
-
 from agents.baselines import BASELINES
-from agents.envs import DEFAULT_ENV_ID
-from agents.loading import CONFIG_FILE, MODEL_FILE, ModelLoadError
+from agents.envs import DEFAULT_ENV_ID, parse_env_kwargs
+from agents.loading import MODEL_FILE, ModelLoadError
 from agents.report import Benchmark, load_models, markdown_table, run_benchmark, write_report
 
 
@@ -36,6 +34,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="benchmark-suite episodes (default %(default)s)")
     p.add_argument("--output", type=Path, default=None,
                    help="report folder (default runs/ppo/<env>/eval)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="env keyword arguments for the suite (default: the env as registered)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     return p.parse_args(argv)
 
@@ -53,12 +53,11 @@ def main(argv: list[str] | None = None) -> int:
                   "run `python train.py` first, pass --model, or pass --baselines",
                   file=sys.stderr)
             return 2
-    env_kwargs: dict = {}
-    for path in paths:  # the suite runs the env as the model was trained on it
-        config = Path(path).with_name(CONFIG_FILE)
-        if config.is_file():
-            env_kwargs = (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {}
-            break
+    try:
+        env_kwargs = parse_env_kwargs(args.env_kwargs)
+    except ValueError as exc:
+        print(f"evaluate.py: error: {exc}", file=sys.stderr)
+        return 2
     try:  # everything is loaded and checked before anything is written
         models = load_models(paths, args.env, env_kwargs)
     except ModelLoadError as exc:

@@ -21,13 +21,26 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, VecNormalize
 
 HELDOUT_SEED_BASE = 500_000
 SUITE_SEED_BASE = 1_000_000
 MAX_TRAINING_SEED = 100_000
 
 DEFAULT_ENV_ID = "SlopeTraction-v0"
+
+
+def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
+    """``["slip_mode=steps", "clinometer_noise=0"]`` -> dict; values are parsed as YAML."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"env kwarg {item!r}: expected KEY=VALUE")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def register_envs() -> None:
@@ -48,6 +61,13 @@ def check_training_seed(seed: int, n_envs: int) -> None:
         )
 
 
+def is_slope_env(env_id: str) -> bool:
+    """Whether ``env_id`` is one of ``slope_env``'s (they have a native vector env)."""
+    register_envs()
+    spec = gym.spec(env_id)
+    return str(spec.entry_point).startswith("slope_env") and spec.vector_entry_point is not None
+
+
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> gym.Env:
     """``gymnasium.make(env_id, **env_kwargs)`` after registering ``slope_env``."""
     register_envs()
@@ -62,27 +82,36 @@ def make_training_env(
     normalize: bool = False,
     normalize_kwargs: dict[str, Any] | None = None,
 ) -> VecEnv:
-    """The SB3 VecEnv PPO trains on: ``n_envs`` Monitor-wrapped copies, optionally VecNormalize'd.
+    """The SB3 VecEnv PPO trains on: ``n_envs`` monitored copies, optionally VecNormalize'd.
 
-    Uses SB3's ``DummyVecEnv`` of ``gymnasium.make`` envs: it works for every registered id
-    and its per-copy seeding (``seed + i``) is the one documented above.
+    For a SlopeTraction id: the env package's native batched-numpy vector env through its
+    SB3 adapter (``slope_env.envs.sb3``), with ``VecMonitor``. Any other id: SB3's
+    ``DummyVecEnv`` of ``gymnasium.make`` envs. Both seed copy ``i`` with ``seed + i``.
     """
     register_envs()
-    venv = make_vec_env(
-        env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {}, vec_env_cls=DummyVecEnv
-    )
+    venv: VecEnv
+    if is_slope_env(env_id):
+        from slope_env.envs.sb3 import make_sb3_vec_env
+
+        # info_keys=[]: PPO needs no per-copy info dicts (building them costs ms per step)
+        venv = VecMonitor(make_sb3_vec_env(env_id, num_envs=n_envs, seed=seed, info_keys=[],
+                                           **(env_kwargs or {})))
+    else:
+        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {},
+                            vec_env_cls=DummyVecEnv)
     if normalize:
         venv = VecNormalize(venv, **(normalize_kwargs or {}))
     return venv
 
 
 def slip_ratio_range(env: gym.Env) -> tuple[float, float]:
-    """The env's operating slip range (``slip_ratio_range`` attribute, else the default)."""
+    """The env's operating slip range (its ``slip_range`` setting, else the default)."""
     base = env.unwrapped
-    for name in ("slip_ratio_range", "slip_range"):
-        if hasattr(base, name):
-            lo, hi = getattr(base, name)
-            return float(lo), float(hi)
+    for holder in (base, getattr(base, "setup", None)):
+        for name in ("slip_ratio_range", "slip_range"):
+            if holder is not None and hasattr(holder, name):
+                lo, hi = getattr(holder, name)
+                return float(lo), float(hi)
     return 0.05, 0.40
 
 

@@ -14,7 +14,8 @@ One YAML file per algorithm, keyed by env id, exactly as in ``rl-baselines3-zoo/
 Keys understood here (the subset of the Zoo's keys that matter for PPO on Box envs):
 
 * ``n_envs``, ``n_timesteps``, ``policy`` - run-level settings, not passed to PPO;
-* ``normalize`` - ``true``/``false`` or a ``dict(...)`` string of ``VecNormalize`` keywords;
+* ``normalize`` - ``true``/``false`` or a ``dict(...)`` string of ``VecNormalize`` keywords
+  (its ``gamma`` is set to PPO's, as the Zoo does);
 * ``policy_kwargs`` - a ``dict(...)`` string, evaluated with ``nn`` (``torch.nn``) in scope;
 * ``learning_rate``, ``clip_range`` - a number or ``lin_<x>`` (linear decay from x to 0);
 * every other key is passed to :class:`stable_baselines3.PPO` as a keyword.
@@ -37,7 +38,6 @@ import yaml
 
 DEFAULT_HYPERPARAMS_FILE = Path(str(resources.files("agents") / "hyperparams" / "ppo.yml"))
 
-_RUN_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "normalize_kwargs"}
 _UNSUPPORTED_KEYS = {"env_wrapper", "frame_stack", "callback", "vec_env_wrapper"}
 
 
@@ -122,11 +122,13 @@ def parse_hyperparams(env_id: str, raw: dict[str, Any]) -> Hyperparams:
         raise HyperparamsError(f"{env_id}: Zoo keys {sorted(bad)} are not supported by agents/")
 
     normalize = entry.pop("normalize", False)
-    normalize_kwargs = dict(entry.pop("normalize_kwargs", {}) or {})
+    normalize_kwargs: dict[str, Any] = {}
     if isinstance(normalize, str):
-        normalize_kwargs.update(_eval_dict_string(normalize, "normalize"))
+        normalize_kwargs = _eval_dict_string(normalize, "normalize")
         normalize = True
     normalize = bool(normalize)
+    if normalize and "gamma" in entry:  # as the Zoo does: discount rewards with PPO's gamma
+        normalize_kwargs["gamma"] = entry["gamma"]
 
     n_envs = int(entry.pop("n_envs", 1))
     n_timesteps = int(float(entry.pop("n_timesteps", 1e6)))

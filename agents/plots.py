@@ -48,7 +48,12 @@ def plot_learning_curves(histories: dict[str, list[dict[str, Any]]], path: Path,
 def plot_policy_map(pm: PolicyMap, path: Path, title: str = "policy map") -> Path:
     """Settled e, H and T_D shortfall over the (slope, slip) grid, beside e_opt, H_opt, T_D_opt."""
     deg = np.degrees(pm.slopes)
-    extent = [pm.slips[0], pm.slips[-1], deg[0], deg[-1]]
+
+    def half(v):  # pixel edges half a cell outside the grid points, so pixels centre on them
+        step = (v[-1] - v[0]) / max(len(v) - 1, 1) / 2 if len(v) > 1 else 0.5
+        return v[0] - step, v[-1] + step
+
+    extent = [*half(pm.slips), *half(deg)]
     w = pm.weight
     panels = [
         (pm.eccentricity, "settled e (-)", "viridis", (-1 / 6, 1 / 6)),
@@ -86,7 +91,7 @@ def plot_episode_trace(episodes: dict[str, Episode], path: Path, weight: float,
                        title: str = "episode trace") -> Path:
     """Slope, slip, e, H and T_D against T_D_opt over one episode, for each agent given."""
     first = next(iter(episodes.values()))
-    fig, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(5, 1, figsize=(9.5, 10), sharex=True, constrained_layout=True)
     t = np.arange(first.length)
     axes[0].plot(t, np.degrees(first.info["slope"]), "k", label="terrain slope β")
     axes[0].plot(t, np.degrees(first.observations[:, 0]), color="grey", lw=0.7,
@@ -112,7 +117,7 @@ def plot_episode_trace(episodes: dict[str, Episode], path: Path, weight: float,
     sec.set_ylabel("% W")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best", ncol=3)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.08, 0.5), framealpha=0.8)
     fig.suptitle(f"{title} (seed {first.seed})")
     fig.savefig(path, dpi=110)
     plt.close(fig)

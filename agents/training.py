@@ -71,6 +71,8 @@ class TrainConfig:
     n_envs: int | None = None  # None: the hyperparameter file's n_envs
     output_dir: Path = Path("runs")
     hyperparams_file: Path | None = None  # None: agents/hyperparams/ppo.yml
+    # keyword arguments of the *training* env only (its training distribution); held-out
+    # evaluation and the benchmark suite always run the env as registered
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     eval_freq: int = 20_000  # env steps between held-out evaluations
     n_eval_episodes: int = 16  # held-out episodes per evaluation (seeds 500 000 + k)
@@ -335,8 +337,7 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Path
         model = build_model(cfg, hp, venv, run_dir)
         history, last_saved = [], None
 
-    evaluator = HeldOutEvalCallback(cfg.env_id, cfg.env_kwargs, cfg.eval_freq,
-                                    cfg.n_eval_episodes, history)
+    evaluator = HeldOutEvalCallback(cfg.env_id, {}, cfg.eval_freq, cfg.n_eval_episodes, history)
     checkpointer = ResumableCheckpointCallback(run_dir, cfg.checkpoint_freq,
                                                cfg.keep_checkpoints, evaluator, last_saved)
     cbs: list[BaseCallback] = [evaluator, checkpointer]

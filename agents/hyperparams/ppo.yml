@@ -1,20 +1,25 @@
 # PPO hyperparameters in RL Baselines3 Zoo format (keyed by env id; drop-in for
 # rl-baselines3-zoo/hyperparams/ppo.yml). Tuned so that `python train.py` finishes in
-# under 5 minutes on a 2-core CPU; see docs/agents.md for the tuning notes.
+# well under 5 minutes on a shared 2-core CPU; tuning notes in docs/agents.md.
+#
+# Why these values: the best (e, H) is reachable greedily (T_D is monotone in e and H
+# along the way), so a short horizon (gamma 0.2) gives the cleanest advantages -- the
+# slip and slope innovations, not the action, dominate longer returns. 64 copies of
+# the native vector env with 1024-sample minibatches keep the per-sample cost low.
 SlopeTraction-v0: &slope_traction
-  n_envs: 16
-  n_timesteps: !!float 2e5
+  n_envs: 64
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
-  normalize: "dict(norm_obs=True, norm_reward=False)"
-  n_steps: 128
-  batch_size: 256
+  normalize: "dict(norm_obs=True, norm_reward=True)"
+  n_steps: 64
+  batch_size: 1024
   n_epochs: 10
-  gamma: 0.95
-  gae_lambda: 0.9
+  gamma: 0.2
+  gae_lambda: 0.8
   learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 SlopeTractionWide-v0:
   <<: *slope_traction

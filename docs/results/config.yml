@@ -1,0 +1,45 @@
+algo: ppo
+env_id: SlopeTraction-v0
+seed: 0
+n_envs: 64
+n_timesteps: 300000
+normalize: true
+env_kwargs: {}
+hyperparams_file: agents/hyperparams/ppo.yml
+hyperparams:
+  SlopeTraction-v0:
+    n_envs: 64
+    n_timesteps: 300000.0
+    policy: MlpPolicy
+    normalize: dict(norm_obs=True, norm_reward=True)
+    n_steps: 64
+    batch_size: 1024
+    n_epochs: 10
+    gamma: 0.2
+    gae_lambda: 0.8
+    learning_rate: lin_1e-3
+    clip_range: 0.2
+    ent_coef: 0.0
+    policy_kwargs: dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+train_config:
+  env_id: SlopeTraction-v0
+  seed: 0
+  total_timesteps: null
+  n_envs: null
+  output_dir: runs
+  hyperparams_file: null
+  env_kwargs: {}
+  eval_freq: 20000
+  n_eval_episodes: 16
+  checkpoint_freq: 50000
+  keep_checkpoints: 2
+  torch_threads: 1
+  progress_bar: true
+  tensorboard: true
+  resume: false
+  overwrite: false
+  device: cpu
+versions:
+  stable_baselines3: 2.9.2
+  gymnasium: 1.4.0
+  torch: 2.13.0+cpu

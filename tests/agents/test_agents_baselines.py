@@ -1,0 +1,129 @@
+"""Baselines and the evaluator on SlopeTraction-v0, checked against the traction model itself."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents.baselines import (
+    PAPER_ECCENTRICITY,
+    PAPER_HOOK_HEIGHT,
+    OracleAgent,
+    PaperRuleAgent,
+    RandomAgent,
+    make_baseline,
+)
+from agents.envs import make_env
+from agents.evaluation import EnvPool, evaluate_on_suite, policy_map, suite_seeds
+from agents.report import Benchmark, run_benchmark
+
+ENV_ID = "SlopeTraction-v0"
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = make_env(ENV_ID)
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def map_pool():
+    pool = EnvPool(ENV_ID, 30, {"clinometer_noise": 0.0})
+    yield pool
+    pool.close()
+
+
+def test_setpoint_action_lands_on_target_within_rate(env):
+    agent = PaperRuleAgent(env)
+    obs = np.array([[0.1, 0.2, 0.0, 0.0], [0.1, 0.2, 0.16, 34.0], [0.1, 0.2, 1 / 6, 35.0]])
+    actions, _ = agent.predict(obs)
+    np.testing.assert_allclose(actions[0], [1.0, 1.0])  # far: full rate
+    np.testing.assert_allclose(actions[1], [(1 / 6 - 0.16) * 60, 1.0 / 3.5], rtol=1e-5)
+    np.testing.assert_allclose(actions[2], [0.0, 0.0], atol=1e-6)  # there: hold
+    single, _ = agent.predict(obs[0])
+    assert single.shape == (2,) and single.dtype == np.float32
+
+
+def test_random_agent_is_seeded_and_in_bounds(env):
+    a, b = RandomAgent(env, seed=3), RandomAgent(env, seed=3)
+    obs = np.zeros((5, 4))
+    x, y = a.predict(obs)[0], b.predict(obs)[0]
+    np.testing.assert_array_equal(x, y)
+    assert x.shape == (5, 2) and np.all(np.abs(x) <= 1.0)
+    with pytest.raises(ValueError, match="unknown baseline"):
+        make_baseline("genius", env)
+
+
+def test_baselines_need_a_slope_env():
+    with pytest.raises(TypeError, match="SlopeTraction"):
+        OracleAgent(gym.make("Pendulum-v1"))
+
+
+def test_oracle_settles_at_the_optimum(env, map_pool):
+    """Settled e = e_opt everywhere, H = H_opt away from the T_D = 0 boundary, T_D = T_D_opt.
+
+    Near the boundary the oracle targets ``table.optimum`` at the *measured* slope (terrain
+    slope plus body pitch) where the bilinearly interpolated H_opt lies between 0 and
+    35 cm; the objective is flat there (eq (7)), so that band is judged by T_D only.
+    """
+    oracle = OracleAgent(env)
+    pm = policy_map(oracle, map_pool, n_slopes=5, n_slips=6, settle_steps=30)
+    away = np.abs(pm.T_D_opt) > 0.02 * pm.weight
+    assert away.sum() >= 10
+    np.testing.assert_allclose(pm.eccentricity, pm.e_opt, atol=1e-6)
+    np.testing.assert_allclose(pm.hook_height[away], pm.H_opt[away], atol=1e-3)
+    assert np.all(np.abs(pm.T_D_opt - pm.tractive_effort) <= 0.005 * pm.weight)
+    assert pm.hook_height_spread.max() < 1e-4  # settled (cm): no chattering
+
+
+def test_oracle_scores_one_and_beats_every_baseline():
+    out = run_benchmark(Benchmark(ENV_ID, n_episodes=8, n_blocks=2, n_slopes=3, n_slips=3,
+                                  settle_steps=20), models={})
+    agents = out["report"]["agents"]
+    assert agents["oracle"]["normalized_score"] == pytest.approx(1.0)
+    assert agents["untuned"]["normalized_score"] == pytest.approx(0.0)
+    for name in ("paper_rule", "untuned", "random"):
+        assert agents["oracle"]["total_return"] >= agents[name]["total_return"]
+    # the oracle's only regret is the ramp from e = 0, H = 0 at the start of each episode
+    assert agents["oracle"]["mean_regret_N"] < 0.1 * agents["untuned"]["mean_regret_N"]
+
+
+def test_paper_rule_numbers_agree_with_the_model(env):
+    """Evaluator's return and regret for the paper rule == T_D from model.solve along the
+    episode's true slope and slip, with e, H ramping at the documented rates from (0, 0)."""
+    from slope_env.model import TractionModel
+
+    model = TractionModel()
+    base = env.unwrapped
+    pool = EnvPool(ENV_ID, 2)
+    seeds = suite_seeds(2)
+    result = evaluate_on_suite(PaperRuleAgent(env), "paper_rule", pool, seeds,
+                               keep_episodes=True)
+    weight = base.weight
+    for k, ep in enumerate(result.episodes):
+        steps = np.arange(1, ep.length + 1)
+        e = np.minimum(steps * base.eccentricity_rate, PAPER_ECCENTRICITY)
+        h = np.minimum(steps * base.hook_height_rate, PAPER_HOOK_HEIGHT)
+        state = model.solve(ep.info["slope"], e, h, ep.info["slip_ratio"])
+        direct_return = np.sum(state.tractive_effort) / weight
+        assert result.returns[k] == pytest.approx(direct_return, abs=0.005 * ep.length)
+        np.testing.assert_allclose(ep.info["tractive_effort"], state.tractive_effort,
+                                   atol=0.005 * weight)
+        opt = model.optimum_at_slip(ep.info["slope"][::40], ep.info["slip_ratio"][::40])
+        np.testing.assert_allclose(ep.info["T_D_opt"][::40], opt.tractive_effort,
+                                   atol=0.005 * weight)
+        # regret reported = T_D_opt − T_D, averaged over the episode
+        assert result.mean_regret[k] == pytest.approx(
+            np.mean(ep.info["T_D_opt"] - ep.info["tractive_effort"]), rel=1e-9)
+    pool.close()
+
+
+def test_paper_rule_policy_map_agrees_with_the_model(env, map_pool):
+    from slope_env.model import TractionModel
+
+    pm = policy_map(PaperRuleAgent(env), map_pool, n_slopes=4, n_slips=4, settle_steps=15)
+    np.testing.assert_allclose(pm.eccentricity, PAPER_ECCENTRICITY, atol=1e-6)
+    np.testing.assert_allclose(pm.hook_height, PAPER_HOOK_HEIGHT, atol=1e-4)
+    b, i = np.meshgrid(pm.slopes, pm.slips, indexing="ij")
+    direct = TractionModel().solve(b, PAPER_ECCENTRICITY, PAPER_HOOK_HEIGHT, i).tractive_effort
+    np.testing.assert_allclose(pm.tractive_effort, direct, atol=0.005 * pm.weight)
