@@ -65,14 +65,20 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     The clinometer is mounted on the body, so it reads the terrain slope β plus the
     body's pitch θ_t relative to the terrain (the vehicle inclination of §2, from the
     rear and front sinkages) plus Gaussian noise of std `clinometer_noise`, saturating
-    at its range. The slip meter reads i_rd plus noise of std `slip_noise`, within
+    at its range. After a step it reads the new terrain slope with the pitch of the
+    control period just finished (the sinkages lag the terrain by one period). The slip
+    meter reads i_rd plus noise of std `slip_noise`, within
     [0, 1]. e and H are the mechanism's own positions (exact).
 
     ## Rewards
 
-    r = T_D / W per step: the effective tractive effort of eq (5) [N] at the state
-    reached after the action, divided by the vehicle weight W (5880 N), so T_Dmax at
-    β = π/36 is of order 0.02. T_D < 0 (the vehicle must be pushed) gives r < 0.
+    r = T_D / W per step: the effective tractive effort of eq (5) [N] over the control
+    period the action starts — at the slope and slip the controller observed, with the
+    mechanism it has just set — divided by the vehicle weight W (5880 N), so T_Dmax at
+    β = π/36 is of order 0.02. `info` describes the same period; the world then moves
+    on (terrain, slip) and the next observation reads the new state. (Scoring the
+    action at conditions it could not see would bury its effect in the slip and
+    terrain innovations.) T_D < 0 (the vehicle must be pushed) gives r < 0.
     Variants with `safety_penalty > 0` subtract `safety_penalty · cost` (below). A step
     on which the model says the vehicle cannot run gives `infeasible_reward` (-1).
 
@@ -266,21 +272,27 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
             raise gym.error.ResetNeeded("call reset() before step()")
         a0, a1 = self._check_action(action)
         s = self.setup
-        # The action sets the mechanism for the next control period (rate-limited).
+        # The action sets the mechanism for the control period (rate-limited).
         e = self.eccentricity + a0 * s.eccentricity_rate
         elo, ehi = s.eccentricity_range
         self.eccentricity = elo if e < elo else (ehi if e > ehi else e)
         h = self.hook_height + a1 * s.hook_height_rate
         hlo, hhi = s.hook_height_range
         self.hook_height = hlo if h < hlo else (hhi if h > hhi else h)
-        # The vehicle advances V * dt (eq (2)) over the terrain, the slip evolves.
+        # The control period: T_D acts at the slope and slip the controller observed,
+        # with the mechanism it set (the reward and info describe this period).
+        _, reward, terminated, info = self._evaluate()
+        inclination = self._last["inclination"]
+        # Then the vehicle advances V * dt (eq (2)) over the terrain and the slip evolves;
+        # the observation reads the new slope and slip (the body pitch lags one period).
         self.position += s.wheel_speed * (1.0 - self.slip_ratio) * _core.CONTROL_PERIOD
         self.steps += 1
         self._draw_pair()
         self.slope = self._slope_at(self.position)
         if not self._slip_fixed:
             self.slip_ratio = self._next_slip(self.slip_ratio)
-        obs, reward, terminated, info = self._evaluate()
+        obs = self._observe(inclination)
+        self._last["measured_slope"] = float(obs[0])
         if s.pool is not None:
             info["soil_index"] = self._soil
         return obs, reward, terminated, False, info
@@ -395,18 +407,26 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
                 if s.terminate_on_safety_violation:
                     terminated = True
                     info["termination_reason"] = "safety_limit"
-        m = slope + v[_INCL] + s.clinometer_noise * self._pair[0]
+        obs = self._observe(v[_INCL])
+        m = float(obs[0])
+        self._last = {"info": info, "inclination": v[_INCL], "measured_slope": m}
+        return obs, reward, terminated, info
+
+    def _observe(self, inclination: float) -> np.ndarray:
+        """The sensors at the current slope and slip: clinometer (terrain slope + body
+        pitch + noise) and slip meter (+ noise), with the mechanism state e, H."""
+        s = self.setup
+        m = self.slope + inclination + s.clinometer_noise * self._pair[0]
         m = self._obs_lo[0] if m < self._obs_lo[0] else (self._obs_hi[0] if m > self._obs_hi[0]
                                                          else m)
+        slip = self.slip_ratio
         if s.slip_noise:
             ms = slip + s.slip_noise * _core.normal_pair(
                 self._key, _core.STREAMS * self.steps + _core.S_METER)[0]
             ms = 0.0 if ms < 0.0 else (1.0 if ms > 1.0 else ms)
         else:
             ms = slip
-        obs = np.array((m, ms, e, h), dtype=np.float32)
-        self._last = {"info": info, "inclination": v[_INCL], "measured_slope": m}
-        return obs, reward, terminated, info
+        return np.array((m, ms, self.eccentricity, self.hook_height), dtype=np.float32)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

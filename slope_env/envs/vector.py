@@ -192,13 +192,22 @@ class SlopeTractionVectorEnv(VectorEnv):
             raise error.ResetNeeded("call reset() before step()")
         a = self._check_actions(actions)
         mode = self.autoreset_mode
+        # The control period: T_D acts at the slope and slip each controller observed,
+        # with the mechanism it set; then the world moves and the sensors read the new
+        # slope and slip (the body pitch lags one period). Same order as the single env.
+        self._apply(a)
+        _, reward, terminated, info = self._evaluate()
+        inclination = self._last["inclination"]
         if mode == AutoresetMode.NEXT_STEP:
             done = self._prev_done
             any_done = bool(done.any())
-            self._advance(a, ~done if any_done else None)
+            self._move(~done if any_done else None)
+            obs = self._observe(inclination)
             if any_done:
                 self._reset_envs(np.flatnonzero(done), {})
-            obs, reward, terminated, info = self._evaluate()
+                obs_r, _, _, info_r = self._evaluate()
+                obs[done] = obs_r[done]
+                info = self._merge_info(info, info_r, done)
             truncated = self._truncated()
             if any_done:
                 reward[done] = 0.0
@@ -206,8 +215,8 @@ class SlopeTractionVectorEnv(VectorEnv):
                 truncated[done] = False
             self._prev_done = terminated | truncated
             return obs, reward, terminated, truncated, info
-        self._advance(a, None)
-        obs, reward, terminated, info = self._evaluate()
+        self._move(None)
+        obs = self._observe(inclination)
         truncated = self._truncated()
         if mode == AutoresetMode.SAME_STEP:
             done = terminated | truncated
@@ -226,10 +235,28 @@ class SlopeTractionVectorEnv(VectorEnv):
                     final_info[key] = arr
                     final_info["_" + key] = done & info["_" + key]
                 self._reset_envs(idx, {})
-                obs, _, _, info = self._evaluate()
+                obs_r, _, _, info_r = self._evaluate()
+                obs[done] = obs_r[done]
+                info = self._merge_info(info, info_r, done)
                 info["final_obs"], info["_final_obs"] = final_obs, done.copy()
                 info["final_info"], info["_final_info"] = final_info, done.copy()
         return obs, reward, terminated, truncated, info
+
+    def _merge_info(self, info: dict, info_r: dict, rows: np.ndarray) -> dict:
+        """``info`` with the rows ``rows`` taken from ``info_r`` (copies just reset)."""
+        out: dict[str, Any] = {}
+        for key, val in info.items():
+            if key.startswith("_") or key == "termination_reason":
+                continue
+            out[key] = np.where(rows, info_r[key], val)
+            out["_" + key] = info["_" + key]
+        if "termination_reason" in info:
+            keep = info["_termination_reason"] & ~rows
+            if keep.any():
+                reason = info["termination_reason"].copy()
+                reason[rows] = None
+                out["termination_reason"], out["_termination_reason"] = reason, keep
+        return out
 
     def render(self):
         if self.render_mode is None:
@@ -361,16 +388,19 @@ class SlopeTractionVectorEnv(VectorEnv):
             za, zb = _core.normal_pairs(self._key[idx], np.full(m, _core.S_PAIR))
             self._pair[0][idx], self._pair[1][idx] = za, zb
 
-    def _advance(self, a: np.ndarray, active: np.ndarray | None) -> None:
-        """Apply the actions and move the world one control period (all copies; copies
-        about to be reset are overwritten afterwards, but draw nothing)."""
-        s = self.setup
-        x = self._x
-        slip = x[1].copy()
-        mech = x[2:]
+    def _apply(self, a: np.ndarray) -> None:
+        """Move every copy's mechanism (e, H) by its rate-limited action, clipped."""
+        mech = self._x[2:]
         mech += a.T * self._rates
         np.maximum(mech, self._mech_lo, out=mech)
         np.minimum(mech, self._mech_hi, out=mech)
+
+    def _move(self, active: np.ndarray | None) -> None:
+        """Move the world one control period (all copies; copies about to be reset are
+        overwritten afterwards, but draw nothing)."""
+        s = self.setup
+        x = self._x
+        slip = x[1].copy()
         self.position += s.wheel_speed * _core.CONTROL_PERIOD * (1.0 - slip)
         steps = self.steps
         steps += 1
@@ -442,7 +472,16 @@ class SlopeTractionVectorEnv(VectorEnv):
             reason[infeasible & (wf > wr)] = "rear_axle_unloaded"
             info["termination_reason"] = reason
             info["_termination_reason"] = terminated.copy()
-        m = slope + v[CH["inclination"]]
+        obs = self._observe(v[CH["inclination"]])
+        self._last = dict(info, inclination=v[CH["inclination"]], measured_slope=obs[:, 0])
+        return obs, reward, terminated, info
+
+    def _observe(self, inclination: np.ndarray) -> np.ndarray:
+        """Every copy's sensors at its current slope and slip: clinometer (terrain slope +
+        body pitch + noise), slip meter (+ noise), and the mechanism state e, H."""
+        s = self.setup
+        state = self._x
+        m = state[0] + inclination
         if s.clinometer_noise:
             m += s.clinometer_noise * self._pair[0]
         np.maximum(m, self._obs_lo[0], out=m)
@@ -450,13 +489,12 @@ class SlopeTractionVectorEnv(VectorEnv):
         obs = state.T.astype(np.float32, order="C")
         obs[:, 0] = m
         if s.slip_noise:
-            ms = slip + s.slip_noise * _core.normal_pairs(
+            ms = state[1] + s.slip_noise * _core.normal_pairs(
                 self._key, self.steps * _core.STREAMS + _core.S_METER)[0]
             np.maximum(ms, 0.0, out=ms)
             np.minimum(ms, 1.0, out=ms)
             obs[:, 1] = ms
-        self._last = dict(info, inclination=v[CH["inclination"]], measured_slope=m)
-        return obs, reward, terminated, info
+        return obs
 
     def _solve_exact(self, v: np.ndarray, feasible: np.ndarray) -> np.ndarray:
         s = self.setup

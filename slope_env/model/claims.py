@@ -184,6 +184,8 @@ def evaluate_claims(model: TractionModel, n_slopes: int = 5) -> list[ClaimResult
     rows_h = np.stack(np.broadcast_arrays(bs[None, :], E_SAFE, hs[:, None]))
     rows = np.concatenate([rows_e, rows_h], axis=1)
     td = max_tractive_effort(model, *rows, xtol=1e-3).tractive_effort
+    # no feasible slip (T_Dmax = −inf) counts as the lowest value: −W
+    td = np.where(np.isfinite(td), td, -model.vehicle.weight)
     td_e, td_h = td[:3], td[3:]
     falls = bool(np.all(np.diff(td_e, axis=1) < 0) and np.all(np.diff(td_h, axis=1) < 0))
     e_up = bool(np.all(np.diff(td_e, axis=0) > 0))
