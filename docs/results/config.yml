@@ -34,10 +34,10 @@ train_config:
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
-  progress_bar: true
+  progress_bar: false
   tensorboard: true
   resume: false
-  overwrite: false
+  overwrite: true
   device: cpu
 versions:
   stable_baselines3: 2.9.2
