@@ -104,6 +104,15 @@ def _normal_stress(theta, theta_f, xi, k_load, n, sigma_max, k_unload, n_r, radi
                     _rebound_stress(theta, sigma_max, k_unload, n_r, radius))
 
 
+def _contact(theta_f, soil: SoilParams, width: float, radius: float, xi,
+             options: ModelOptions):
+    """Loading and unloading moduli, peak stress σ_m at the bottom point, exit angle θ_r."""
+    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
+    sinkage = radius * (1.0 - np.cos(theta_f))
+    sigma_m = xi * k_l * sinkage**soil.n
+    return k_l, k_u, sigma_m, rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+
+
 @dataclass(frozen=True)
 class WheelForces:
     """Axle forces of one wheel pair from its stress distribution.
@@ -156,10 +165,7 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
     theta_f, slip_ratio, xi = np.broadcast_arrays(
         np.asarray(theta_f, float), np.asarray(slip_ratio, float), np.asarray(xi, float))
     n_q = options.quadrature_nodes
-    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
-    sinkage = radius * (1.0 - np.cos(theta_f))
-    sigma_m = xi * k_l * sinkage**soil.n
-    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
 
     zero = np.zeros_like(theta_f)
     tf, sl, xn = theta_f[..., None], slip_ratio[..., None], xi[..., None]
@@ -212,10 +218,7 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     if soil.k_0 <= 0:
         raise ValueError("k_0: the towed wheel needs the shear unloading modulus k_0 > 0")
     n_q = options.quadrature_nodes
-    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
-    sinkage = radius * (1.0 - np.cos(theta_f))
-    sigma_m = xi * k_l * sinkage**soil.n
-    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
 
     # peak of j_bf: dj/dθ = 0 at cos θ_p = 1 + i_fb (eq 11)
     theta_p = np.where(1.0 + skid > np.cos(theta_f),
@@ -303,10 +306,7 @@ def driven_wheel_stresses(theta, theta_f, slip_ratio, soil: SoilParams, width: f
                           radius: float, xi, options: ModelOptions):
     """σ(θ), τ(θ) (N/cm²) of the driven wheel at central angles θ (eqs 8, 9)."""
     theta = np.asarray(theta, float)
-    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
-    sinkage = radius * (1.0 - np.cos(theta_f))
-    sigma_m = xi * k_l * sinkage**soil.n
-    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
     inside = (theta >= -theta_r) & (theta <= theta_f)
     sigma = _normal_stress(theta, theta_f, xi, k_l, soil.n, sigma_m, k_u, soil.n_r, radius)
     j = slippage_driven(theta, theta_f, slip_ratio, radius)
@@ -318,10 +318,7 @@ def towed_wheel_stresses(theta, theta_f, skid, soil: SoilParams, width: float, r
                          xi, options: ModelOptions):
     """σ(θ), τ(θ) (N/cm²) of the towed wheel at central angles θ (eqs 11–15)."""
     theta = np.asarray(theta, float)
-    k_l, k_u = loading_modulus(soil, width), unloading_modulus(soil, width)
-    sinkage = radius * (1.0 - np.cos(theta_f))
-    sigma_m = xi * k_l * sinkage**soil.n
-    theta_r = rebound_angle(sigma_m, soil, width, radius, sinkage, options)
+    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
     theta_p = (np.arccos(1.0 + skid) if 1.0 + skid > np.cos(theta_f) else theta_f)
     j_p = float(slippage_towed(theta_p, theta_f, skid, radius))
     sigma_p = float(_loading_stress(theta_p, theta_f, xi, k_l, soil.n, radius))
