@@ -281,7 +281,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self.hook_height = hlo if h < hlo else (hhi if h > hhi else h)
         # The control period: T_D acts at the slope and slip the controller observed,
         # with the mechanism it set (the reward and info describe this period).
-        _, reward, terminated, info = self._evaluate()
+        _, reward, terminated, info = self._evaluate(observe=False)
         inclination = self._last["inclination"]
         # Then the vehicle advances V * dt (eq (2)) over the terrain and the slip evolves;
         # the observation reads the new slope and slip (the body pitch lags one period).
@@ -371,8 +371,9 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
             return lo + (hi - lo) * _core.uniform(self._key, c + _core.S_LEVEL)
         return slip
 
-    def _evaluate(self):
-        """Interpolate (or solve) at the current state: obs, reward, terminated, info."""
+    def _evaluate(self, observe: bool = True):
+        """Interpolate (or solve) at the current state: obs (None unless ``observe``),
+        reward, terminated, info."""
         s = self.setup
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
         v = self._interp.scalar(slope, slip, e, h, self._offset)
@@ -407,8 +408,8 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
                 if s.terminate_on_safety_violation:
                     terminated = True
                     info["termination_reason"] = "safety_limit"
-        obs = self._observe(v[_INCL])
-        m = float(obs[0])
+        obs = self._observe(v[_INCL]) if observe else None
+        m = float(obs[0]) if observe else float("nan")
         self._last = {"info": info, "inclination": v[_INCL], "measured_slope": m}
         return obs, reward, terminated, info
 

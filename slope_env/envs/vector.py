@@ -196,13 +196,14 @@ class SlopeTractionVectorEnv(VectorEnv):
         # with the mechanism it set; then the world moves and the sensors read the new
         # slope and slip (the body pitch lags one period). Same order as the single env.
         self._apply(a)
-        _, reward, terminated, info = self._evaluate()
+        _, reward, terminated, info = self._evaluate(observe=False)
         inclination = self._last["inclination"]
         if mode == AutoresetMode.NEXT_STEP:
             done = self._prev_done
             any_done = bool(done.any())
             self._move(~done if any_done else None)
             obs = self._observe(inclination)
+            self._last["measured_slope"] = obs[:, 0]
             if any_done:
                 self._reset_envs(np.flatnonzero(done), {})
                 obs_r, _, _, info_r = self._evaluate()
@@ -217,6 +218,7 @@ class SlopeTractionVectorEnv(VectorEnv):
             return obs, reward, terminated, truncated, info
         self._move(None)
         obs = self._observe(inclination)
+        self._last["measured_slope"] = obs[:, 0]
         truncated = self._truncated()
         if mode == AutoresetMode.SAME_STEP:
             done = terminated | truncated
@@ -424,8 +426,9 @@ class SlopeTractionVectorEnv(VectorEnv):
             new = slip
         x[1] = np.where(self._slip_fixed, slip, new) if self._any_slip_fixed else new
 
-    def _evaluate(self):
-        """Interpolate (or solve) at every copy's state: obs, reward, terminated, info."""
+    def _evaluate(self, observe: bool = True):
+        """Interpolate (or solve) at every copy's state: obs (None unless ``observe``),
+        reward, terminated, info."""
         s = self.setup
         state = self._x.copy()  # the info arrays must not change with later steps
         slope, slip, e, h = state
@@ -472,8 +475,9 @@ class SlopeTractionVectorEnv(VectorEnv):
             reason[infeasible & (wf > wr)] = "rear_axle_unloaded"
             info["termination_reason"] = reason
             info["_termination_reason"] = terminated.copy()
-        obs = self._observe(v[CH["inclination"]])
-        self._last = dict(info, inclination=v[CH["inclination"]], measured_slope=obs[:, 0])
+        obs = self._observe(v[CH["inclination"]]) if observe else None
+        self._last = dict(info, inclination=v[CH["inclination"]],
+                          measured_slope=obs[:, 0] if observe else None)
         return obs, reward, terminated, info
 
     def _observe(self, inclination: np.ndarray) -> np.ndarray:

@@ -19,15 +19,14 @@ from scipy.optimize import brentq, fsolve
 
 from .vehicle import TractionModel, resultant_angle
 from .wheels import (
+    _contact,
     _loading_stress,
     _rebound_stress,
     compaction_resistance,
     loading_modulus,
-    rebound_angle,
     slippage_driven,
     slippage_towed,
     speed_factor,
-    unloading_modulus,
 )
 
 __all__ = ["reference_solve"]
@@ -44,18 +43,22 @@ def _xi(model: TractionModel, soil, theta_f, peripheral, speed):
     return float(speed_factor(soil, vp))
 
 
+def _normal_stress_fn(theta_f, soil, width, radius, xi, options):
+    """σ(θ) as a scalar function, with σ_m and the exit angle θ_r."""
+    kl, ku, sm, tr = (float(x) for x in _contact(theta_f, soil, width, radius, xi, options))
+
+    def sigma(t):
+        return float(_loading_stress(t, theta_f, xi, kl, soil.n, radius) if t >= 0
+                     else _rebound_stress(t, sm, ku, soil.n_r, radius))
+
+    return sigma, sm, tr
+
+
 def _rear(model: TractionModel, theta_f, slip):
     v, s, o = model.vehicle, model.rear_soil, model.options
     R, B = v.rear_radius, v.rear_width
     xi = _xi(model, s, theta_f, v.rear_peripheral_speed, v.rear_peripheral_speed * (1 - slip))
-    kl, ku = loading_modulus(s, B), unloading_modulus(s, B)
-    s0 = R * (1 - math.cos(theta_f))
-    sm = xi * kl * s0**s.n
-    tr = float(rebound_angle(sm, s, B, R, s0, o))
-
-    def sigma(t):
-        return float(_loading_stress(t, theta_f, xi, kl, s.n, R) if t >= 0
-                     else _rebound_stress(t, sm, ku, s.n_r, R))
+    sigma, sm, tr = _normal_stress_fn(theta_f, s, B, R, xi, o)
 
     def tau(t):
         j = float(slippage_driven(t, theta_f, slip, R))
@@ -75,14 +78,7 @@ def _front(model: TractionModel, theta_f, skid, slip):
     R, B = v.front_radius, v.front_width
     speed = v.rear_peripheral_speed * (1 - slip)
     xi = _xi(model, s, theta_f, speed * (1 + skid), speed)
-    kl, ku = loading_modulus(s, B), unloading_modulus(s, B)
-    s0 = R * (1 - math.cos(theta_f))
-    sm = xi * kl * s0**s.n
-    tr = float(rebound_angle(sm, s, B, R, s0, o))
-
-    def sigma(t):
-        return float(_loading_stress(t, theta_f, xi, kl, s.n, R) if t >= 0
-                     else _rebound_stress(t, sm, ku, s.n_r, R))
+    sigma, sm, tr = _normal_stress_fn(theta_f, s, B, R, xi, o)
 
     def j(t):
         return float(slippage_towed(t, theta_f, skid, R))

@@ -155,6 +155,16 @@ def _segment(lo, hi, n_nodes: int):
     return hi - (hi - lo) * (u * u), 2.0 * (hi - lo) * u * w
 
 
+def _axle_forces(sigma, tau, cos_t, sin_t, weights, width, radius, theta_f, theta_r,
+                 j_exit, sigma_m) -> WheelForces:
+    """Integrate the rim stresses of one wheel pair (factor 2: two wheels per axle)."""
+    vertical = np.einsum("...k,...k->...", sigma * cos_t + tau * sin_t, weights)
+    torque = np.einsum("...k,...k->...", tau, weights)
+    return WheelForces(2.0 * width * radius * vertical, 2.0 * width * radius**2 * torque,
+                       theta_r, np.abs(j_exit), radius * (np.sin(theta_f) + np.sin(theta_r)),
+                       sigma_m)
+
+
 def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: float,
                  xi, options: ModelOptions) -> WheelForces:
     """Forces of the driven rear wheel pair for an entry angle θ_f and slip i_rd.
@@ -181,13 +191,9 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
         sigma_m[..., None] - k_u * (radius * (1.0 - c[..., :n_b])) ** soil.n_r, 0.0)
     j = radius * ((tf - th) - (1.0 - sl) * (np.sin(tf) - sn))                 # eq (8)
     tau = (soil.m_c + soil.m_f * sigma) * -np.expm1(-soil.a * j)             # eq (9)
-    vertical = np.einsum("...k,...k->...", sigma * c + tau * sn, wt)
-    torque = np.einsum("...k,...k->...", tau, wt)
-    vertical = 2.0 * width * radius * vertical
-    torque = 2.0 * width * radius**2 * torque                              # eq (10)
     j_exit = slippage_driven(-theta_r, theta_f, slip_ratio, radius)
-    return WheelForces(vertical, torque, theta_r, np.abs(j_exit),
-                       radius * (np.sin(theta_f) + np.sin(theta_r)), sigma_m)
+    return _axle_forces(sigma, tau, c, sn, wt, width, radius, theta_f, theta_r, j_exit,
+                        sigma_m)                                           # eq (10)
 
 
 def _towed_shear(th, tf, skid, sigma, soil: SoilParams, radius: float, j_p, tau_p, j_q):
@@ -266,13 +272,9 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     tau[..., b] = np.where(
         jb >= jq, tp - soil.k_0 * np.maximum(jp - jb, 0.0) ** soil.n_0,
         -strength[..., b] * -np.expm1(-soil.a * np.maximum(jq - jb, 0.0)))
-    vertical = np.einsum("...k,...k->...", sigma * c + tau * sn, wt)
-    torque = np.einsum("...k,...k->...", tau, wt)
-    vertical = 2.0 * width * radius * vertical
-    torque = 2.0 * width * radius**2 * torque                             # eq (16)
     j_exit = slippage_towed(-theta_r, theta_f, skid, radius)
-    return WheelForces(vertical, torque, theta_r, np.abs(j_exit),
-                       radius * (np.sin(theta_f) + np.sin(theta_r)), sigma_m)
+    return _axle_forces(sigma, tau, c, sn, wt, width, radius, theta_f, theta_r, j_exit,
+                        sigma_m)                                           # eq (16)
 
 
 def compaction_resistance(sinkage, soil: SoilParams, width: float, xi) -> np.ndarray:
