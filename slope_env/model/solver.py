@@ -1,8 +1,13 @@
-"""A batched, bounded Newton iteration with a finite-difference Jacobian.
+"""A batched, bounded quasi-Newton iteration.
 
 Solves many small independent systems r(x) = 0 at once (x of shape (N, m)), with the
 unknowns kept inside a box and each step limited, so that every point either converges
 (and says so) or is reported as not converged. Never returns a silent NaN.
+
+The Jacobian is formed by forward differences at the first iteration and then kept
+current by Broyden's rank-one update (scaled by each unknown's ``max_step``), which costs
+no evaluation; a point whose residual stops falling fast gets a fresh finite-difference
+Jacobian.
 """
 
 from __future__ import annotations
@@ -15,13 +20,14 @@ __all__ = ["batched_newton", "NewtonResult"]
 
 
 class NewtonResult:
-    """x (N, m), residual (N, m), converged (N,), iterations (int)."""
+    """x (N, m), residual (N, m), converged (N,), iterations (int), and the last
+    Jacobian estimate of each point, jacobian (N, m, m)."""
 
-    __slots__ = ("x", "residual", "converged", "iterations")
+    __slots__ = ("x", "residual", "converged", "iterations", "jacobian")
 
-    def __init__(self, x, residual, converged, iterations):
-        self.x, self.residual, self.converged, self.iterations = (
-            x, residual, converged, iterations)
+    def __init__(self, x, residual, converged, iterations, jacobian):
+        self.x, self.residual, self.converged, self.iterations, self.jacobian = (
+            x, residual, converged, iterations, jacobian)
 
 
 def batched_newton(
@@ -33,7 +39,8 @@ def batched_newton(
     fd_step: np.ndarray,
     tol: float = 1e-11,
     maxiter: int = 50,
-    columns: Callable[[np.ndarray, np.ndarray, int, np.ndarray], np.ndarray] | None = None,
+    jacobian: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+    jac0: np.ndarray | None = None,
 ) -> NewtonResult:
     """Newton's method on N independent m-dimensional systems.
 
@@ -48,52 +55,75 @@ def batched_newton(
         Largest change per iteration of each unknown, shape (m,).
     fd_step : ndarray
         Forward-difference step of each unknown, shape (m,).
-    columns : callable, optional
-        ``columns(x, active, k, r) -> dr/dx_k`` to supply a Jacobian column more cheaply
-        than a full re-evaluation (block-sparse systems); default: forward differences.
+    jacobian : callable, optional
+        ``jacobian(x, active, r) -> dr/dx`` of shape (n_active, m, m), ``r`` being the
+        residuals at ``x``, to supply the Jacobian more cheaply than m re-evaluations
+        (block-sparse systems); default: forward differences of ``fun``.
+    jac0 : ndarray, optional
+        Jacobians (N, m, m) to start from instead of finite differences (rows with a
+        non-finite entry still get finite differences).
     """
     x = np.array(x0, dtype=float)
     n, m = x.shape
     lower = np.broadcast_to(lower, x.shape)
     upper = np.broadcast_to(upper, x.shape)
-    x = np.clip(x, lower, upper)
+    x = np.minimum(np.maximum(x, lower), upper)
     residual = np.full((n, m), np.inf)
     converged = np.zeros(n, dtype=bool)
     active = np.arange(n)
     stuck = np.zeros(n, dtype=int)
     jac_all = np.zeros((n, m, m))
+    have_jac = np.zeros(n, dtype=bool)
+    if jac0 is not None:
+        jac_all[:] = jac0
+        have_jac = np.all(np.isfinite(jac_all), axis=(1, 2))
+        jac_all[~have_jac] = 0.0
     age = np.zeros(n, dtype=int)
     last_norm = np.full(n, np.inf)
+    x_prev = np.zeros((n, m))
+    r_prev = np.zeros((n, m))
+    inv_scale2 = 1.0 / np.asarray(max_step, dtype=float) ** 2
     it = 0
     for it in range(1, maxiter + 1):  # noqa: B007
         xa = x[active]
         r = fun(xa, active)
         residual[active] = r
-        done = np.all(np.abs(r) < tol, axis=1)
-        converged[active[done]] = True
-        keep = ~done & np.all(np.isfinite(r), axis=1)
-        active, xa, r = active[keep], xa[keep], r[keep]
-        if active.size == 0:
-            break
-        # chord-Newton: a point keeps its Jacobian while its residual falls fast
-        norm = np.max(np.abs(r), axis=1)
-        fresh = (it == 1) | (age[active] >= 4) | (norm > 0.2 * last_norm[active])
-        if np.any(fresh):
+        norm = np.max(np.abs(r), axis=1)  # NaN where a residual is NaN
+        done = norm < tol
+        keep = ~done & np.isfinite(norm)
+        if not keep.all():
+            converged[active[done]] = True
+            active, xa, r, norm = active[keep], xa[keep], r[keep], norm[keep]
+            if active.size == 0:
+                break
+        # Broyden: J += (Δr − J Δx) Δxᵀ S⁻² / (Δxᵀ S⁻² Δx) with the step actually taken
+        jac = jac_all[active]
+        if it > 1:
+            dx = xa - x_prev[active]
+            w = dx * inv_scale2
+            den = np.einsum("nk,nk->n", w, dx)
+            err = r - r_prev[active] - np.einsum("nij,nj->ni", jac, dx)
+            jac += err[:, :, None] * (w / np.where(den > 0, den, np.inf)[:, None])[:, None, :]
+        fresh = ~have_jac[active] | (age[active] >= 12) | (norm > 0.5 * last_norm[active])
+        if fresh.any():
             sub, xs, rs = active[fresh], xa[fresh], r[fresh]
-            jac = np.empty((sub.size, m, m))
-            for k in range(m):
-                if columns is not None:
-                    jac[:, :, k] = columns(xs, sub, k, rs)
-                else:
+            if jacobian is not None:
+                jf = jacobian(xs, sub, rs)
+            else:
+                jf = np.empty((sub.size, m, m))
+                for k in range(m):
                     xp = xs.copy()
                     h = fd_step[k] * np.where(xp[:, k] + fd_step[k] > upper[sub, k], -1.0, 1.0)
                     xp[:, k] += h
-                    jac[:, :, k] = (fun(xp, sub) - rs) / h[:, None]
-            jac_all[sub] = jac
+                    jf[:, :, k] = (fun(xp, sub) - rs) / h[:, None]
+            jac[fresh] = jf
+            have_jac[sub] = True
             age[sub] = 0
+        jac_all[active] = jac
         age[active] += 1
         last_norm[active] = norm
-        jac = jac_all[active]
+        x_prev[active] = xa
+        r_prev[active] = r
         try:
             step = np.linalg.solve(jac, -r[..., None])[..., 0]
         except np.linalg.LinAlgError:
@@ -101,24 +131,25 @@ def batched_newton(
             for row in range(active.size):
                 step[row] = np.linalg.lstsq(jac[row], -r[row], rcond=None)[0]
         step = np.where(np.isfinite(step), step, 0.0)
-        scale = np.max(np.abs(step) / max_step, axis=1)
-        step = step / np.maximum(scale, 1.0)[:, None]
-        x_new = np.clip(xa + step, lower[active], upper[active])
-        # a point the box keeps from moving (its root lies outside) is given up on
-        # (or keeps pinned to a face: its root lies outside the box)
+        step /= np.maximum(np.max(np.abs(step) / max_step, axis=1), 1.0)[:, None]
+        lo, hi = lower[active], upper[active]
+        x_new = np.minimum(np.maximum(xa + step, lo), hi)
+        # a point the box keeps from moving, or that keeps pinned to a face (its root
+        # lies outside the box), is given up on after four such steps
         moved = np.any(np.abs(x_new - xa) > 1e-13 * (1.0 + np.abs(xa)), axis=1)
-        span = upper[active] - lower[active]
-        pinned = np.any((x_new - lower[active] < 1e-9 * span)
-                        | (upper[active] - x_new < 1e-9 * span), axis=1)
-        stuck[active] = np.where(moved & ~pinned, 0, stuck[active] + 1)
+        margin = 1e-9 * (hi - lo)
+        pinned = np.any((x_new - lo < margin) | (hi - x_new < margin), axis=1)
+        stuck_a = np.where(moved & ~pinned, 0, stuck[active] + 1)
+        stuck[active] = stuck_a
         x[active] = x_new
-        alive = stuck[active] < 4
-        active = active[alive]
-        if active.size == 0:
-            break
+        alive = stuck_a < 4
+        if not alive.all():
+            active = active[alive]
+            if active.size == 0:
+                break
     else:
         if active.size:
             r = fun(x[active], active)
             residual[active] = r
             converged[active[np.all(np.abs(r) < tol, axis=1)]] = True
-    return NewtonResult(x, residual, converged, it)
+    return NewtonResult(x, residual, converged, it, jac_all)

@@ -57,7 +57,7 @@ class InfeasibleStateError(ValueError):
     """The model has no steady state at the requested operating point(s)."""
 
 
-def resultant_angle(load, compaction, torque, radius: float, iterations: int = 4):
+def resultant_angle(load, compaction, torque, radius: float, iterations: int = 3):
     """θ_red with tan θ = L / (W − Q sin θ / R): the ground reaction through the axle."""
     load = np.asarray(load, float)
     f_t = np.asarray(torque, float) / radius
@@ -169,6 +169,22 @@ def _take(piece: dict, pos: np.ndarray) -> dict:
     return out
 
 
+#: The 16 corners of a cell of the predictor grid, as 0/1 offsets along the 4 axes.
+_CORNER_BITS = (np.arange(16)[:, None] >> np.arange(4)[None, :]) & 1
+
+
+def _cat(pieces: list[dict]) -> dict:
+    """Wheel pieces (dicts of arrays and a WheelForces) joined along the point axis."""
+    out = {}
+    for k, v in pieces[0].items():
+        if dataclasses.is_dataclass(v):
+            out[k] = type(v)(**{f.name: np.concatenate([getattr(p[k], f.name) for p in pieces])
+                                for f in dataclasses.fields(v)})
+        else:
+            out[k] = np.concatenate([p[k] for p in pieces])
+    return out
+
+
 class TractionModel:
     """The traction model of one vehicle on one soil, with one set of modelling options.
 
@@ -188,6 +204,9 @@ class TractionModel:
     # Newton tolerance on the scaled residuals, iterations, and unknowns' box
     tol = 1e-10
     maxiter = 60
+    #: points per Newton batch: large enough to amortise numpy's per-call cost, small
+    #: enough that the (points × nodes) arrays of a wheel stay in the CPU cache
+    chunk_size = 1024
 
     def __init__(self, vehicle: VehicleParams = PAPER_VEHICLE,
                  front_soil: SoilParams = PAPER_FRONT_SOIL,
@@ -228,9 +247,10 @@ class TractionModel:
             return np.ones_like(np.asarray(theta_f, float))
         if o.penetration_speed == "fraction":
             vp = o.penetration_speed_factor * vehicle_speed
+            vp = np.broadcast_to(vp, np.broadcast_shapes(np.shape(vp), np.shape(theta_f)))
         else:  # "entry": normal speed of the rim at the entry point
             vp = o.penetration_speed_factor * peripheral_speed * np.sin(theta_f)
-        return speed_factor(soil, np.broadcast_to(vp, np.shape(theta_f)))
+        return speed_factor(soil, vp)
 
     # ---------------------------------------------------------------- wheel pieces
     def _rear(self, theta_fr, slip, w_r):
@@ -267,7 +287,7 @@ class TractionModel:
         t_fb = -l_fcb - w_f * np.tan(beta)                                         # eq (4)
         t_d = t_rd + t_fb                                                          # eq (5)
         sin_t = ((v.front_radius - s_f) - (v.rear_radius - s_r)) / D
-        th_t = np.arcsin(np.clip(sin_t, -1.0, 1.0))
+        th_t = np.arcsin(np.minimum(np.maximum(sin_t, -1.0), 1.0))
         ct, st, tt = np.cos(th_t), np.sin(th_t), np.tan(th_t)
         arm = D / 2.0 - (e * D + hg * tt)
         moment = (w_f * D * ct + l_fcb * D * st - W * np.cos(beta) * arm * ct        # eq (7)
@@ -340,7 +360,7 @@ class TractionModel:
         x0 = self._initial_guess({"slope": np.zeros_like(w), "eccentricity": np.zeros_like(w),
                                   "slip_ratio": i})[:, :1]
         res = batched_newton(fun, x0, np.array([1e-5]), np.array([1.4]), np.array([0.1]),
-                             np.array([1e-7]), tol=1e-12, maxiter=self.maxiter)
+                             np.array([1e-7]), tol=1e-11, maxiter=self.maxiter)
         if not np.all(res.converged):
             raise InfeasibleStateError("rear wheel: the vertical balance did not converge")
         th = res.x[:, 0]
@@ -394,7 +414,7 @@ class TractionModel:
         th0 = np.arccos(np.clip(1 - s / v.front_radius, 0.2, 1.0))
         x0 = np.stack([np.where(np.isfinite(th0), th0, g[:, 1]), 0.6 * (np.cos(th0) - 1)], -1)
         res = batched_newton(fun, x0, np.array([1e-5, -0.95]), np.array([1.4, -1e-9]),
-                             np.array([0.1, 0.05]), np.array([1e-7, 1e-8]), tol=1e-12,
+                             np.array([0.1, 0.05]), np.array([1e-7, 1e-8]), tol=1e-11,
                              maxiter=self.maxiter)
         if not np.all(res.converged):
             raise InfeasibleStateError("front wheel: no unpowered rolling state found")
@@ -419,38 +439,58 @@ class TractionModel:
         return out
 
     # ---------------------------------------------------------------- predictor
-    # Newton converges in a few steps from a guess within ~1e-2 of the root: solve a coarse
-    # grid over the operating range once per model and interpolate the unknowns from it.
-    _PRED_AXES = (np.linspace(0.0, 0.3, 4), np.linspace(-0.3, 0.3, 5),
-                  np.linspace(0.0, 60.0, 4), np.array([0.01, 0.04, 0.1, 0.2, 0.35, 0.55, 0.9]))
+    # Newton converges in a few steps from a guess within ~1e-3 of the root: solve grids
+    # over the operating range once per model (a coarse one from the static guess, then a
+    # finer one from the coarse) and interpolate the unknowns from the finer. The nodes
+    # include the safety box (e = ±1/6, H = 35 cm), where the env spends its time.
+    _PRED_LEVELS = (
+        (np.linspace(0.0, 0.3, 4), np.linspace(-0.3, 0.3, 5), np.linspace(0.0, 60.0, 4),
+         np.array([0.01, 0.04, 0.1, 0.2, 0.35, 0.55, 0.9])),
+        (np.array([0.0, 0.05, 0.1, 0.15, 0.2, 0.3]),
+         np.array([-0.3, -1 / 6, -0.08, 0.0, 0.08, 1 / 6, 0.3]),
+         np.array([0.0, 12.0, 24.0, 35.0, 60.0]),
+         np.array([0.01, 0.03, 0.06, 0.1, 0.15, 0.22, 0.3, 0.4, 0.55, 0.7, 0.9])),
+    )
 
     def _predict(self, inp):
+        """Unknowns (n, 4) and their Jacobians (n, 4, 4) interpolated from the grid (NaN
+        where there is none)."""
+        n = inp["slope"].size
         if self._predictor is None:
-            self._predictor = False  # re-entrancy: the grid itself is solved without it
-            axes = self._PRED_AXES
-            grid = np.meshgrid(*axes, indexing="ij")
-            st = self.solve(*grid, on_infeasible="flag")
-            self._predictor = np.stack([st.rear_entry_angle, st.front_entry_angle,
-                                        st.front_skid, st.rear_load], axis=-1)
+            self._predictor = False  # re-entrancy: the first grid is solved without one
+            for axes in self._PRED_LEVELS:
+                jac: list = []
+                st = self._solve(*np.meshgrid(*axes, indexing="ij"), on_infeasible="flag",
+                                 jacobian_out=jac)
+                x = np.stack([st.rear_entry_angle, st.front_entry_angle, st.front_skid,
+                              st.rear_load], axis=-1)
+                self._predictor = (axes, np.concatenate(
+                    [x, jac[0].reshape(x.shape[:-1] + (16,))], axis=-1))
         if self._predictor is False:
-            return np.full((inp["slope"].size, 4), np.nan)
-        table = self._predictor
-        idx, frac = [], []
-        for ax, name in zip(self._PRED_AXES, ("slope", "eccentricity", "hook_height",
-                                              "slip_ratio"), strict=True):
-            x = np.clip(inp[name], ax[0], ax[-1])
-            k = np.clip(np.searchsorted(ax, x) - 1, 0, ax.size - 2)
-            idx.append(k)
-            frac.append((x - ax[k]) / (ax[k + 1] - ax[k]))
-        out = np.zeros((inp["slope"].size, 4))
-        for corner in range(16):
-            bits = [(corner >> d) & 1 for d in range(4)]
-            w = np.ones(inp["slope"].size)
-            for d in range(4):
-                w = w * (frac[d] if bits[d] else 1.0 - frac[d])
-            out += w[:, None] * table[idx[0] + bits[0], idx[1] + bits[1], idx[2] + bits[2],
-                                      idx[3] + bits[3]]
-        return out  # NaN where a corner is infeasible: the static guess is used there
+            return np.full((n, 4), np.nan), np.full((n, 4, 4), np.nan)
+        axes, table = self._predictor
+        idx = np.empty((4, n), dtype=np.intp)
+        frac = np.empty((4, n))
+        for d, (ax, name) in enumerate(zip(axes, ("slope", "eccentricity", "hook_height",
+                                                  "slip_ratio"), strict=True)):
+            x = np.minimum(np.maximum(inp[name], ax[0]), ax[-1])
+            k = np.minimum(np.maximum(np.searchsorted(ax, x) - 1, 0), ax.size - 2)
+            idx[d] = k
+            frac[d] = (x - ax[k]) / (ax[k + 1] - ax[k])
+        bits = _CORNER_BITS[:, :, None]                                      # (16, 4, 1)
+        corner = idx[None] + bits                                            # (16, 4, n)
+        val = table[corner[:, 0], corner[:, 1], corner[:, 2], corner[:, 3]]  # (16, n, 4)
+        w = np.prod(np.where(bits == 1, frac[None], 1.0 - frac[None]), axis=1)  # (16, n)
+        ok = np.all(np.isfinite(val[..., :4]), axis=2)
+        w = np.where(ok, w, 0.0)
+        total = w.sum(axis=0)
+        out = np.einsum("cn,cnk->nk", w, np.where(ok[..., None], val, 0.0))  # x and J
+        # infeasible corners (no steady state there) are left out and the weights of the
+        # others renormalised; with too little feasible weight the static guess is used
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out /= total[:, None]
+        out[total < 0.25] = np.nan
+        return out[:, :4], out[:, 4:].reshape(n, 4, 4)
 
     # ---------------------------------------------------------------- solve
     def solve(self, slope, eccentricity, hook_height, slip_ratio,
@@ -468,6 +508,12 @@ class TractionModel:
             point without a steady state. ``"flag"``: return it with ``feasible=False``
             and NaN in its float fields.
         """
+        return self._solve(slope, eccentricity, hook_height, slip_ratio, on_infeasible, initial)
+
+    def _solve(self, slope, eccentricity, hook_height, slip_ratio, on_infeasible="raise",
+               initial=None, jacobian_out: list | None = None) -> VehicleState:
+        """:meth:`solve`; with ``jacobian_out`` (a list) it also appends the residuals'
+        Jacobians (n, 4, 4) at the solutions (for the predictor grid)."""
         if on_infeasible not in ("raise", "flag"):
             raise ValueError(f"on_infeasible={on_infeasible!r}: must be 'raise' or 'flag'")
         arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in
@@ -490,70 +536,117 @@ class TractionModel:
                 raise ValueError(f"{name}={arr[~ok].ravel()[0]!r}: {what}")
         inp_all = {n: a.ravel() for n, a in zip(names, arrays, strict=True)}
         npts = inp_all["slope"].size
-        x0 = self._initial_guess(inp_all)
-        if npts > 0:
-            pred = self._predict(inp_all)
-            use = np.all(np.isfinite(pred), axis=1)
-            x0[use] = pred[use]
+        # start from a nearby solved state if given, else the predictor grid, else the
+        # static guess (each only where the one before has nothing)
+        x0 = np.full((npts, 4), np.nan)
+        jac0 = np.full((npts, 4, 4), np.nan)
         if initial is not None:
-            warm = np.stack([np.broadcast_to(np.asarray(getattr(initial, f), float), shape).ravel()
-                             for f in ("rear_entry_angle", "front_entry_angle", "front_skid",
-                                       "rear_load")], axis=-1)
-            use = np.all(np.isfinite(warm), axis=1)
-            x0[use] = warm[use]
+            x0[:] = np.stack([np.broadcast_to(np.asarray(getattr(initial, f), float),
+                                              shape).ravel()
+                              for f in ("rear_entry_angle", "front_entry_angle", "front_skid",
+                                        "rear_load")], axis=-1)
+        missing = ~np.all(np.isfinite(x0), axis=1)
+        if missing.any():
+            rows = np.flatnonzero(missing)
+            x0[rows], jac0[rows] = self._predict({k: a[rows] for k, a in inp_all.items()})
+            missing[rows] = ~np.all(np.isfinite(x0[rows]), axis=1)
+        if missing.any():
+            rows = np.flatnonzero(missing)
+            x0[rows] = self._initial_guess({k: a[rows] for k, a in inp_all.items()})
         W = self.vehicle.weight
         lower = np.stack([np.full(npts, 1e-5), np.full(npts, 1e-5), np.full(npts, -0.95),
                           np.full(npts, 1e-7 * W)], axis=-1)
         upper = np.stack([np.full(npts, 1.4), np.full(npts, 1.4), np.full(npts, -1e-9),
                           W * np.cos(inp_all["slope"]) * (1 - 1e-7)], axis=-1)
 
+        # the points are solved in chunks whose working arrays stay in the CPU cache;
+        # ``base`` is the first point of the chunk being solved
+        base = [0]
+
         def sub(active):
             return {k: a[active] for k, a in inp_all.items()}
 
         cache = {}
+        # every evaluation's results, scattered by point: a converged point's last
+        # evaluation is at its solution, so it need not be evaluated again
+        kept: dict[str, np.ndarray] = {}
+        kept_x = np.full((npts, 4), np.nan)
+
+        def keep(x, active, rear, front, asm, r):
+            values = dict(asm, r=r, rear_exit=rear["wheel"].exit_angle,
+                          front_exit=front["wheel"].exit_angle)
+            for name, val in values.items():
+                if name not in kept:
+                    kept[name] = np.full((npts,) + val.shape[1:], np.nan)
+                kept[name][active] = val
+            kept_x[active] = x
 
         def fun(x, active):
+            active = active + base[0]
             inp = sub(active)
             rear = self._rear(x[:, 0], inp["slip_ratio"], x[:, 3])
             front = self._front(x[:, 1], x[:, 2], inp["slip_ratio"])
             asm = self._assemble(rear, front, x[:, 3], inp)
             cache.update(active=active, rear=rear, front=front, inp=inp)
-            return self._residuals(rear, front, x[:, 3], inp, asm)
+            r = self._residuals(rear, front, x[:, 3], inp, asm)
+            keep(x, active, rear, front, asm, r)
+            return r
 
         fd = np.array([1e-7, 1e-7, 1e-8, 1e-4 * W])
 
-        def columns(x, active, k, r):
-            # the points still iterating are a subset of those of the last fun() call
+        def jacobian(x, active, r):
+            # forward differences, every column in one call per wheel: the points still
+            # iterating are a subset of those of the last fun() call, whose wheels are kept
+            active = active + base[0]
             inp, rear, front = cache["inp"], cache["rear"], cache["front"]
             if active.size != cache["active"].size:
                 pos = np.searchsorted(cache["active"], active)
                 inp = {n: a[pos] for n, a in inp.items()}
                 rear, front = _take(rear, pos), _take(front, pos)
-                cache.update(active=active, rear=rear, front=front, inp=inp)
-            xp = x.copy()
-            xp[:, k] += fd[k]
-            if k == 0:
-                rear = self._rear(xp[:, 0], inp["slip_ratio"], xp[:, 3])
-            elif k in (1, 2):
-                front = self._front(xp[:, 1], xp[:, 2], inp["slip_ratio"])
-            asm = self._assemble(rear, front, xp[:, 3], inp)
-            return (self._residuals(rear, front, xp[:, 3], inp, asm) - r) / fd[k]
+            n = active.size
+            slip = inp["slip_ratio"]
+            rear_p = self._rear(x[:, 0] + fd[0], slip, x[:, 3])
+            front_p = self._front(np.concatenate([x[:, 1] + fd[1], x[:, 1]]),
+                                  np.concatenate([x[:, 2], x[:, 2] + fd[2]]),
+                                  np.concatenate([slip, slip]))
+            # the four perturbed states side by side: θ_fr, θ_ff, i_f, W_r
+            rear4 = _cat([rear_p, rear, rear, rear])
+            front4 = _cat([front, front_p, front])
+            w_r4 = np.concatenate([x[:, 3], x[:, 3], x[:, 3], x[:, 3] + fd[3]])
+            inp4 = {k: np.tile(a, 4) for k, a in inp.items()}
+            asm = self._assemble(rear4, front4, w_r4, inp4)
+            r4 = self._residuals(rear4, front4, w_r4, inp4, asm).reshape(4, n, -1)
+            return np.moveaxis((r4 - r[None]) / fd[:, None, None], 0, -1)
 
-        res = batched_newton(fun, x0, lower, upper,
-                             max_step=np.array([0.1, 0.1, 0.05, 0.25 * W]),
-                             fd_step=fd, tol=self.tol, maxiter=self.maxiter, columns=columns)
-        x = res.x
-        rear = self._rear(x[:, 0], inp_all["slip_ratio"], x[:, 3])
-        front = self._front(x[:, 1], x[:, 2], inp_all["slip_ratio"])
-        asm = self._assemble(rear, front, x[:, 3], inp_all)
-        r = self._residuals(rear, front, x[:, 3], inp_all, asm)
-        eq5 = (rear["wheel"].torque / self.vehicle.rear_radius * np.cos(asm["th_red"])
+        x = np.empty_like(x0)
+        max_step = np.array([0.1, 0.1, 0.05, 0.25 * W])
+        for start in range(0, npts, self.chunk_size):
+            part = slice(start, min(start + self.chunk_size, npts))
+            base[0] = start
+            res = batched_newton(fun, x0[part], lower[part], upper[part], max_step=max_step,
+                                 fd_step=fd, tol=self.tol, maxiter=self.maxiter,
+                                 jacobian=jacobian, jac0=jac0[part])
+            x[part] = res.x
+        base[0] = 0
+        stale = np.flatnonzero(~np.all(kept_x == x, axis=1))  # moved after their last evaluation
+        if stale.size or npts == 0:
+            fun(x[stale], stale)
+        asm, r = kept, kept["r"]
+        eq5 = (asm["q_rd"] / self.vehicle.rear_radius * np.cos(asm["th_red"])
                - asm["l_rcd"] - asm["l_fcb"] - W * np.sin(inp_all["slope"]) - asm["t_d"]) / W
         # an axle unloading to zero: the iteration ran into (or towards) a face of the box
         w_lim = 0.01 * W
         at_bound = (x[:, 3] < w_lim) | (x[:, 3] > upper[:, 3] - w_lim)
         ok = np.all(np.abs(r) < 1e-8, axis=1) & np.all(np.isfinite(r), axis=1)
         ok &= (x[:, 3] > 0) & (asm["w_f"] > 0)
+        if jacobian_out is not None:  # forward differences at the solutions
+            jac = np.full((npts, 4, 4), np.nan)
+            rows = np.flatnonzero(ok)
+            if rows.size:
+                r_ok = r[rows].copy()
+                fun(x[rows], rows)
+                jac[rows] = jacobian(x[rows], rows, r_ok)
+            jacobian_out.append(jac)
         if on_infeasible == "raise" and not np.all(ok):
             bad = int(np.flatnonzero(~ok)[0])
             why = ("an axle load <= 0 (no moment balance with both axles loaded)" if at_bound[bad]
@@ -579,8 +672,8 @@ class TractionModel:
             "front_compaction": asm["l_fcb"], "rear_compaction": asm["l_rcd"],
             "rear_resultant_angle": asm["th_red"],
             "front_resultant_angle": np.arctan2(asm["l_fcb"], asm["w_f"]),
-            "rear_entry_angle": x[:, 0], "rear_exit_angle": rear["wheel"].exit_angle,
-            "front_entry_angle": x[:, 1], "front_exit_angle": front["wheel"].exit_angle,
+            "rear_entry_angle": x[:, 0], "rear_exit_angle": asm["rear_exit"],
+            "front_entry_angle": x[:, 1], "front_exit_angle": asm["front_exit"],
         }
         residuals = {"rear_vertical": r[:, 0], "front_vertical": r[:, 1],
                      "front_torque": r[:, 2], "moment_eq7": r[:, 3], "force_eq5": eq5}

@@ -75,7 +75,7 @@ def rebound_angle(sigma_max, soil: SoilParams, width: float, radius: float,
         return np.zeros_like(np.asarray(sigma_max, dtype=float))
     h_e = (np.maximum(sigma_max, 0.0) / unloading_modulus(soil, width)) ** (1.0 / soil.n_r)
     h_e = np.minimum(h_e, sinkage)
-    return np.arccos(np.clip(1.0 - h_e / radius, -1.0, 1.0))
+    return np.arccos(np.maximum(1.0 - h_e / radius, -1.0))  # h_e >= 0
 
 
 def slippage_driven(theta, theta_f, slip_ratio, radius: float):
@@ -141,18 +141,44 @@ class WheelForces:
     peak_stress: np.ndarray
 
 
-def _segment(lo, hi, n_nodes: int):
-    """Gauss–Legendre nodes θ (…, n) and weights dθ on [lo, hi], clustered at ``hi``.
+def _as_arrays(*values):
+    """Float arrays of one broadcast shape (no copy when they already share a shape)."""
+    arrays = [np.asarray(v, dtype=float) for v in values]
+    shape = arrays[0].shape
+    if all(a.shape == shape for a in arrays[1:]):
+        return arrays
+    return np.broadcast_arrays(*arrays)
 
-    θ = hi − (hi − lo) u², dθ = 2 (hi − lo) u du on u ∈ [0, 1]: it removes a (hi − θ)^p
-    endpoint singularity (the z^n of the loading law at the entry angle, the
-    (1 − cos θ)^n_r of the unloading law at the bottom point) and costs nothing on a
-    smooth integrand.
+
+def _sin_cos(theta):
+    """sin θ and cos θ for |θ| < π/2 (every contact angle), cos from sin: one
+    transcendental per node instead of two, to ~1e-15 relative."""
+    sn = np.sin(theta)
+    return sn, np.sqrt((1.0 - sn) * (1.0 + sn))
+
+
+def _segments(bounds, counts: tuple[int, ...]):
+    """Gauss–Legendre nodes θ (…, n) and weights dθ on consecutive segments.
+
+    ``bounds`` is (…, k + 1): the ends of k segments, ``counts`` their node numbers. On
+    each segment [lo, hi], θ = hi − (hi − lo) u², dθ = 2 (hi − lo) u du on u ∈ [0, 1]
+    (nodes clustered at ``hi``): it removes a (hi − θ)^p endpoint singularity (the z^n of
+    the loading law at the entry angle, the (1 − cos θ)^n_r of the unloading law at the
+    bottom point) and costs nothing on a smooth integrand. All segments in one array.
     """
-    u, w = gauss_legendre(n_nodes)
-    lo = np.asarray(lo)[..., None]
-    hi = np.asarray(hi)[..., None]
-    return hi - (hi - lo) * (u * u), 2.0 * (hi - lo) * u * w
+    seg, u2, w2 = _segment_rule(counts)
+    hi = bounds[..., 1:]
+    span = hi - bounds[..., :-1]
+    return hi[..., seg] - span[..., seg] * u2, span[..., seg] * w2
+
+
+@lru_cache(maxsize=16)
+def _segment_rule(counts: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segment index, u² and 2 u w of each node (see :func:`_segments`)."""
+    seg = np.concatenate([np.full(n, k) for k, n in enumerate(counts)])
+    u, w = zip(*(gauss_legendre(n) for n in counts), strict=True)
+    u, w = np.concatenate(u), np.concatenate(w)
+    return seg, u * u, 2.0 * u * w
 
 
 def _axle_forces(sigma, tau, cos_t, sin_t, weights, width, radius, theta_f, theta_r,
@@ -172,20 +198,16 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
     Normal stress: plate loading law ahead of the bottom point, unloading law behind
     it. Shear: eq (9) with the slippage of eq (8). Torque: eq (10).
     """
-    theta_f, slip_ratio, xi = np.broadcast_arrays(
-        np.asarray(theta_f, float), np.asarray(slip_ratio, float), np.asarray(xi, float))
+    theta_f, slip_ratio, xi = _as_arrays(theta_f, slip_ratio, xi)
     n_q = options.quadrature_nodes
     k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
 
-    zero = np.zeros_like(theta_f)
     tf, sl, xn = theta_f[..., None], slip_ratio[..., None], xi[..., None]
     # one node array: [behind the bottom point | ahead of it]
     n_b = max(n_q // 2, 4)
-    th_b, w_b = _segment(-theta_r, zero, n_b)
-    th_a, w_a = _segment(zero, theta_f, n_q)
-    th = np.concatenate([th_b, th_a], axis=-1)
-    wt = np.concatenate([w_b, w_a], axis=-1)
-    c, sn = np.cos(th), np.sin(th)
+    th, wt = _segments(np.stack([-theta_r, np.zeros_like(theta_f), theta_f], axis=-1),
+                       (n_b, n_q))
+    sn, c = _sin_cos(th)
     sigma = xn * k_l * np.maximum(radius * (c - np.cos(tf)), 0.0) ** soil.n  # loading law
     sigma[..., :n_b] = np.maximum(
         sigma_m[..., None] - k_u * (radius * (1.0 - c[..., :n_b])) ** soil.n_r, 0.0)
@@ -219,47 +241,45 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     that is the limit θ_p = θ_f, j_p = τ_p = j_q = 0 of the three-state history, so
     both cases share one code path. Torque: eq (16).
     """
-    theta_f, skid, xi = np.broadcast_arrays(
-        np.asarray(theta_f, float), np.asarray(skid, float), np.asarray(xi, float))
+    theta_f, skid, xi = _as_arrays(theta_f, skid, xi)
     if soil.k_0 <= 0:
         raise ValueError("k_0: the towed wheel needs the shear unloading modulus k_0 > 0")
     n_q = options.quadrature_nodes
     k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
 
     # peak of j_bf: dj/dθ = 0 at cos θ_p = 1 + i_fb (eq 11)
-    theta_p = np.where(1.0 + skid > np.cos(theta_f),
-                       np.arccos(np.clip(1.0 + skid, -1.0, 1.0)), theta_f)
-    theta_p = np.minimum(theta_p, theta_f)
+    theta_p = np.minimum(np.arccos(np.minimum(np.maximum(1.0 + skid, -1.0), 1.0)), theta_f)
     j_p = slippage_towed(theta_p, theta_f, skid, radius)
-    sigma_p = _normal_stress(theta_p, theta_f, xi, k_l, soil.n, sigma_m, k_u, soil.n_r, radius)
+    sigma_p = _loading_stress(theta_p, theta_f, xi, k_l, soil.n, radius)  # θ_p >= 0
     tau_p = (soil.m_c + soil.m_f * sigma_p) * -np.expm1(-soil.a * np.maximum(j_p, 0.0))
     j_q = j_p - (tau_p / soil.k_0) ** (1.0 / soil.n_0)
     # θ_q: j_bf(θ_q) = j_q on [−θ_r, θ_p], where j_bf increases with θ. Newton from
     # θ_p's side is monotone on the concave part; clipping keeps it in the bracket.
     lo = -theta_r
-    no_reverse = slippage_towed(lo, theta_f, skid, radius) >= j_q
-    theta_q = np.minimum(np.zeros_like(theta_p), theta_p)
-    for _ in range(8):
-        g = slippage_towed(theta_q, theta_f, skid, radius) - j_q
-        dg = radius * (np.cos(theta_q) / (1.0 + skid) - 1.0)
-        theta_q = np.clip(theta_q - g / np.maximum(dg, 1e-12), lo, theta_p)
+    j_exit = slippage_towed(lo, theta_f, skid, radius)
+    no_reverse = j_exit >= j_q
+    # (four steps reach machine precision over the operating range)
+    theta_q = np.minimum(0.0, theta_p)
+    c_f = radius * (theta_f - np.sin(theta_f) / (1.0 + skid)) - j_q
+    inv = radius / (1.0 + skid)
+    for _ in range(4):
+        g = c_f - radius * theta_q + inv * np.sin(theta_q)   # j_bf(θ_q) − j_q, eq (11)
+        dg = np.maximum(inv * np.cos(theta_q) - radius, 1e-12)
+        theta_q = np.minimum(np.maximum(theta_q - g / dg, lo), theta_p)
     theta_q = np.where(no_reverse, lo, theta_q)
 
     tf, sk, xn = theta_f[..., None], skid[..., None], xi[..., None]
     sm, jp, tp, jq = sigma_m[..., None], j_p[..., None], tau_p[..., None], j_q[..., None]
-    zero = np.zeros_like(theta_f)
-    theta_q0 = np.clip(theta_q, 0.0, theta_p)
+    theta_q0 = np.minimum(np.maximum(theta_q, 0.0), theta_p)
     # one node array: [behind the bottom point | reverse reloading (eq 14/15) |
     # unloading (eq 13) | loading (eq 12)]; ahead of the bottom point each segment is in
     # one shear state, behind it the state changes at θ_q if θ_q < 0
     n_b = max(n_q // 2, 4)
-    segs = [_segment(-theta_r, zero, n_b), _segment(zero, theta_q0, n_q),
-            _segment(theta_q0, theta_p, n_q), _segment(theta_p, theta_f, n_q)]
-    th = np.concatenate([t for t, _ in segs], axis=-1)
-    wt = np.concatenate([w for _, w in segs], axis=-1)
+    th, wt = _segments(np.stack([lo, np.zeros_like(theta_f), theta_q0, theta_p, theta_f],
+                                axis=-1), (n_b, n_q, n_q, n_q))
     b, r, u = slice(0, n_b), slice(n_b, n_b + n_q), slice(n_b + n_q, n_b + 2 * n_q)
     ld = slice(n_b + 2 * n_q, None)
-    c, sn = np.cos(th), np.sin(th)
+    sn, c = _sin_cos(th)
     sigma = xn * k_l * np.maximum(radius * (c - np.cos(tf)), 0.0) ** soil.n  # loading law
     sigma[..., b] = np.maximum(sm - k_u * (radius * (1.0 - c[..., b])) ** soil.n_r, 0.0)
     j = radius * ((tf - th) - (np.sin(tf) - sn) / (1.0 + sk))                 # eq (11)
@@ -272,7 +292,6 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     tau[..., b] = np.where(
         jb >= jq, tp - soil.k_0 * np.maximum(jp - jb, 0.0) ** soil.n_0,
         -strength[..., b] * -np.expm1(-soil.a * np.maximum(jq - jb, 0.0)))
-    j_exit = slippage_towed(-theta_r, theta_f, skid, radius)
     return _axle_forces(sigma, tau, c, sn, wt, width, radius, theta_f, theta_r, j_exit,
                         sigma_m)                                           # eq (16)
 
