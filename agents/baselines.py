@@ -10,7 +10,9 @@ target and then holds it (``a = 0``).
 =============  ==========================================================================
 name           target
 =============  ==========================================================================
-``oracle``     the analytical optimum ``table.optimum(measured slope, measured slip)``
+``oracle``     the analytical optimum ``table.optimum(terrain slope, measured slip)``, the
+               terrain slope read off the clinometer by taking away the body pitch the
+               model predicts at the current (e, H)
 ``paper_rule`` the paper's recommendation e = 1/6, H = 35 cm (the safety-box corner)
 ``untuned``    the vehicle as built: e = 0, H = 0 cm
 ``random``     uniform random actions (seeded)
@@ -118,7 +120,16 @@ class UntunedAgent(SetpointAgent):
 
 
 class OracleAgent(SetpointAgent):
-    """Steer toward the analytical optimum for the *observed* slope and slip (score 1)."""
+    """Steer toward the analytical optimum for the observed slope and slip (score 1).
+
+    The clinometer reads the terrain slope plus the body's pitch θ_t, and the pitch moves
+    with e and H (load transfer changes the sinkages). The oracle knows the model, so it
+    reads the terrain slope β off the measurement m by solving m = β + θ_t(β, i, e, H)
+    (fixed point on the table's inclination; θ_t changes by ~1 % of a change of β, so
+    three passes leave ~1e-8 rad). Targeting the optimum at m itself would move the
+    target with the mechanism and, next to the T_D = 0 line where H_opt jumps between 0
+    and 35 cm, settle H in between.
+    """
 
     name = "oracle"
 
@@ -130,8 +141,18 @@ class OracleAgent(SetpointAgent):
         self.eccentricity_range = tuple(base.eccentricity_range)
         self.hook_height_range = tuple(base.hook_height_range)
 
+    def terrain_slope(self, obs: np.ndarray) -> np.ndarray:
+        """The terrain slope β (rad) with β + θ_t(β, i, e, H) = the measured slope."""
+        measured = obs[:, OBS_SLOPE]
+        args = (obs[:, OBS_SLIP], obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
+        beta = measured
+        for _ in range(3):
+            pitch = self.table.lookup(beta, *args)["inclination"]
+            beta = np.where(np.isfinite(pitch), measured - pitch, beta)
+        return beta
+
     def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e_opt, h_opt, _ = optimum_setpoint(self.table, obs[:, OBS_SLOPE], obs[:, OBS_SLIP])
+        e_opt, h_opt, _ = optimum_setpoint(self.table, self.terrain_slope(obs), obs[:, OBS_SLIP])
         e_opt = np.clip(np.broadcast_to(e_opt, obs.shape[:1]), *self.eccentricity_range)
         h_opt = np.clip(np.broadcast_to(h_opt, obs.shape[:1]), *self.hook_height_range)
         return e_opt, h_opt

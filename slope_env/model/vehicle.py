@@ -10,9 +10,18 @@ For a slope β, eccentricity e, hook height H and rear slip ratio i_rd the unkno
 and the four equations are the vertical balance of each wheel pair (stresses against
 axle load; normal *and* shear stresses carry load), Q_fb = 0, and the moment balance
 about the rear axle, eq (7), with T_D from eqs (3)–(5). They are solved together by a
-batched, bounded Newton iteration (:mod:`slope_env.model.solver`): vectorised over the
-operating points, a fixed-order Gauss–Legendre rule over the rim, no Python loop over
+batched, bounded quasi-Newton iteration (:mod:`slope_env.model.solver`): vectorised over
+the operating points, a fixed-order Gauss–Legendre rule over the rim, no Python loop over
 points or nodes.
+
+Where the time goes, and why it is small: each iteration evaluates both wheels once.
+The iteration starts from unknowns *and* Jacobians interpolated off a grid of solved
+states over the operating range (built once per model, ~0.5 s, in two levels: a coarse
+grid from a static guess, a finer one from the coarse), and keeps the Jacobian current
+by Broyden updates, so a solve needs no finite differences: about four evaluations of
+each wheel per point from a guess ~1e-3 off to residuals below 1e-10. A point's last
+evaluation is at its solution and is kept, not repeated; batches are solved in chunks
+that keep the (points × nodes) arrays in the CPU cache.
 
 Resultant angle θ_red: on a rigid rim the normal stresses are radial, so the reactions
 other than the tangential Q_rd/R_r (the normal reaction W_r − Q_rd sin θ_red / R_r and

@@ -60,20 +60,27 @@ def test_baselines_need_a_slope_env():
 
 
 def test_oracle_settles_at_the_optimum(env, map_pool):
-    """Settled e = e_opt everywhere, H = H_opt away from the T_D = 0 boundary, T_D = T_D_opt.
-
-    Near the boundary the oracle targets ``table.optimum`` at the *measured* slope (terrain
-    slope plus body pitch) where the bilinearly interpolated H_opt lies between 0 and
-    35 cm; the objective is flat there (eq (7)), so that band is judged by T_D only.
-    """
+    """Settled e = e_opt, H = H_opt, T_D = T_D_opt over the acceptance grid of the policy
+    map: the oracle passes the acceptance it sets for PPO."""
     oracle = OracleAgent(env)
-    pm = policy_map(oracle, map_pool, n_slopes=5, n_slips=6, settle_steps=30)
-    away = np.abs(pm.T_D_opt) > 0.02 * pm.weight
-    assert away.sum() >= 10
+    pm = policy_map(oracle, map_pool, settle_steps=40)
+    assert pm.passes()
     np.testing.assert_allclose(pm.eccentricity, pm.e_opt, atol=1e-6)
-    np.testing.assert_allclose(pm.hook_height[away], pm.H_opt[away], atol=1e-3)
-    assert np.all(np.abs(pm.T_D_opt - pm.tractive_effort) <= 0.005 * pm.weight)
+    np.testing.assert_allclose(pm.hook_height, pm.H_opt, atol=1e-3)
+    np.testing.assert_allclose(pm.tractive_effort, pm.T_D_opt, atol=1e-3)
     assert pm.hook_height_spread.max() < 1e-4  # settled (cm): no chattering
+
+
+def test_oracle_reads_the_terrain_slope_off_the_clinometer(env):
+    """Measured slope = terrain slope + the body pitch at the current (e, H)."""
+    oracle = OracleAgent(env)
+    table = env.unwrapped.table
+    beta = np.array([0.0, 0.03, 0.1, 0.15])
+    slip, e, h = np.array([0.05, 0.2, 0.3, 0.4]), np.array([0.0, 0.1, 1 / 6, -0.1]), \
+        np.array([0.0, 35.0, 12.0, 20.0])
+    measured = beta + table.lookup(beta, slip, e, h)["inclination"]
+    obs = np.stack([measured, slip, e, h], axis=1)
+    np.testing.assert_allclose(oracle.terrain_slope(obs), beta, atol=1e-7)
 
 
 def test_oracle_scores_one_and_beats_every_baseline():
