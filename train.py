@@ -3,6 +3,7 @@
     python train.py                                  # the default run, < 5 min on 2 CPU cores
     python train.py --seed 0 1 2                     # three seeds, for IQM aggregation
     python train.py --resume                         # continue an interrupted run
+    python train.py --env-kwargs                     # train on the env as registered
     tensorboard --logdir runs                        # watch it
 
 Writes runs/ppo/<env>/seed_<s>/{model.zip, vecnormalize.pkl, config.yml, evaluations.json,
@@ -16,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from agents.envs import DEFAULT_ENV_ID
+from agents.envs import DEFAULT_ENV_ID, parse_env_kwargs
 from agents.hyperparams import HyperparamsError
 from agents.loading import ModelLoadError
 from agents.training import RunExistsError, TrainConfig, load_history, train
@@ -33,6 +34,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--output", type=Path, default=Path("runs"), help="output folder (default runs)")
     p.add_argument("--hyperparams", type=Path, default=None,
                    help="RL-Zoo-format YAML keyed by env id (default agents/hyperparams/ppo.yml)")
+    p.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
+                   help="keywords of the training envs (values parsed as YAML); default: the\n"
+                        "env id's training distribution (agents.envs.TRAINING_ENV_KWARGS);\n"
+                        "--env-kwargs with nothing after it: the env as registered")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing run")
     p.add_argument("--eval-freq", type=int, default=TrainConfig.eval_freq,
@@ -47,12 +52,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    try:
+        env_kwargs = None if args.env_kwargs is None else parse_env_kwargs(args.env_kwargs)
+    except ValueError as exc:
+        print(f"train.py: error: {exc}", file=sys.stderr)
+        return 2
     histories = {}
     for seed in args.seed:
         cfg = TrainConfig(
             env_id=args.env, seed=seed, total_timesteps=args.timesteps, n_envs=args.n_envs,
             output_dir=args.output, hyperparams_file=args.hyperparams, resume=args.resume,
             overwrite=args.overwrite, eval_freq=args.eval_freq,
+            env_kwargs=None if env_kwargs is None else dict(env_kwargs),
             checkpoint_freq=args.checkpoint_freq, torch_threads=args.threads,
             progress_bar=not args.no_progress,
         )

@@ -29,6 +29,27 @@ MAX_TRAINING_SEED = 100_000
 
 DEFAULT_ENV_ID = "SlopeTraction-v0"
 
+#: Keywords of the *training* copies of each env id (``train.py`` without ``--env-kwargs``).
+#: The same task - dynamics, reward, spaces - visited more evenly than the benchmark's
+#: 200-step traverses visit it: 20-step episodes from a random (e, H) in the safety box
+#: (so the policy sees H = 35 cm where T_D < 0 and H = 0 where T_D > 0, not only where
+#: it put the mechanism itself), and piecewise-constant slip with log-uniform levels over a
+#: range a little wider than the benchmark's [0.05, 0.40] (where T_D changes sign at low
+#: slip, it changes by ~60 N per 0.01 of slip). Why, measured: docs/agents.md. Held-out
+#: evaluation and the benchmark suite always run the env as registered.
+_TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20,
+                          "slip_mode": "log_steps", "slip_range": [0.035, 0.45]}
+TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
+    env_id: dict(_TRAINING_DISTRIBUTION)
+    for env_id in ("SlopeTraction-v0", "SlopeTractionWide-v0", "SlopeTractionRandomSoil-v0")
+}
+
+
+def training_env_kwargs(env_id: str) -> dict[str, Any]:
+    """The default training keywords of ``env_id`` (a copy; ``{}`` for other envs)."""
+    return {k: (list(v) if isinstance(v, list) else v)
+            for k, v in TRAINING_ENV_KWARGS.get(env_id, {}).items()}
+
 
 def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
     """``["slip_mode=steps", "clinometer_noise=0"]`` -> dict; values are parsed as YAML."""

@@ -22,7 +22,7 @@ import json
 import os
 import shutil
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,7 @@ from agents.envs import (
     HELDOUT_SEED_BASE,
     check_training_seed,
     make_training_env,
+    training_env_kwargs,
 )
 from agents.evaluation import EnvPool, normalized_score, suite_seeds
 from agents.hyperparams import Hyperparams, load_hyperparams, parse_hyperparams
@@ -71,9 +72,10 @@ class TrainConfig:
     n_envs: int | None = None  # None: the hyperparameter file's n_envs
     output_dir: Path = Path("runs")
     hyperparams_file: Path | None = None  # None: agents/hyperparams/ppo.yml
-    # keyword arguments of the *training* env only (its training distribution); held-out
-    # evaluation and the benchmark suite always run the env as registered
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    # keyword arguments of the *training* env only (its training distribution); None: the
+    # env id's default (agents.envs.TRAINING_ENV_KWARGS), {}: the env as registered.
+    # Held-out evaluation and the benchmark suite always run the env as registered.
+    env_kwargs: dict[str, Any] | None = None
     eval_freq: int = 20_000  # env steps between held-out evaluations
     n_eval_episodes: int = 16  # held-out episodes per evaluation (seeds 500 000 + k)
     checkpoint_freq: int = 50_000  # env steps between checkpoints
@@ -317,6 +319,8 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Path
         cfg.env_kwargs = dict(saved.get("env_kwargs") or {})
     else:
         hp = _effective_hyperparams(cfg)
+        if cfg.env_kwargs is None:
+            cfg.env_kwargs = training_env_kwargs(cfg.env_id)
     check_training_seed(cfg.seed, hp.n_envs)
     torch.set_num_threads(max(1, int(cfg.torch_threads)))
     set_random_seed(cfg.seed)

@@ -33,11 +33,11 @@ CONTROL_PERIOD = 1.0
 OU_THETA = 0.05
 #: Stationary standard deviation of the "ou" slip process, as a fraction of the range.
 OU_STD_FRACTION = 0.25
-#: Probability per step that the "steps" slip process jumps to a new level.
+#: Probability per step that the "steps" / "log_steps" slip process jumps to a new level.
 STEP_JUMP_PROB = 0.02
 #: The clinometer reads within [slope_range[0] - margin, slope_range[1] + margin] rad.
 CLINOMETER_MARGIN = math.pi / 18.0
-SLIP_MODES = ("ou", "constant", "steps")
+SLIP_MODES = ("ou", "constant", "steps", "log_steps")
 INITIAL_MECHANISMS = ("zero", "random")
 
 # ---- random-draw layout -------------------------------------------------------------
@@ -46,7 +46,7 @@ H_SLIP0, H_SOIL, H_E0, H_H0, H_KEY_HI, H_KEY_LO = 0, 1, 2, 3, 4, 5
 # Noise streams: counter c = STREAMS * step + stream.
 STREAMS = 4
 # stream S_PAIR: (clinometer noise, OU slip innovation); S_METER: slip-meter noise (first
-# of the pair); S_JUMP, S_LEVEL: the "steps" slip process's uniforms.
+# of the pair); S_JUMP, S_LEVEL: the "steps" / "log_steps" slip process's uniforms.
 S_PAIR, S_METER, S_JUMP, S_LEVEL = 0, 1, 2, 3
 
 _MASK = 0xFFFFFFFFFFFFFFFF
@@ -205,6 +205,15 @@ def _model_factory(model: Any):
                              options=model.options)
 
     return make
+
+
+def slip_level(mode: str, slip_range: tuple[float, float], u):
+    """A slip level from uniform(s) ``u`` in [0, 1): uniform over ``slip_range``, or for
+    ``"log_steps"`` log-uniform (equal time in every octave of slip)."""
+    lo, hi = slip_range
+    if mode == "log_steps":
+        return lo * (hi / lo) ** u
+    return lo + (hi - lo) * u
 
 
 def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,

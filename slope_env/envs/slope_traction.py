@@ -104,7 +104,10 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     *Slip* follows `slip_mode`: `"ou"` (default) a mean-reverting (Ornstein-Uhlenbeck,
     0.05 per step) process centred in `slip_range` with stationary std a quarter of the
     range, reflected at its ends; `"steps"` piecewise constant, jumping to a new uniform
-    level with probability 0.02 per step; `"constant"` the initial value all episode.
+    level with probability 0.02 per step; `"log_steps"` the same with log-uniform levels
+    (as much time in [0.05, 0.1] as in [0.2, 0.4], where the traction curve is flat);
+    `"constant"` the initial value all episode. The initial slip is drawn like a level
+    (uniform, log-uniform for `"log_steps"`).
 
     `reset(options=...)` may hold `"slope"` and/or `"slip_ratio"` constant for the whole
     episode (used to map a settled policy over a (slope, slip) grid).
@@ -140,7 +143,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
     | `slip_noise` | 0.0 | std of the slip meter's noise [-] |
     | `slope_range` | (0, π/18) | terrain slopes of the traverse [rad] (may pass β_max) |
     | `slip_range` | (0.05, 0.40) | range of the operating slip ratio [-] |
-    | `slip_mode` | `"ou"` | `"ou"`, `"steps"` or `"constant"` |
+    | `slip_mode` | `"ou"` | `"ou"`, `"steps"`, `"log_steps"` or `"constant"` |
     | `eccentricity_range` | (−1/6, 1/6) | mechanism travel of e; wide variant (−0.3, 0.3) |
     | `hook_height_range` | (0, 35) | mechanism travel of H [cm]; wide variant (0, 60) |
     | `eccentricity_rate` | 1/60 | Δe per step at |a0| = 1 |
@@ -240,7 +243,8 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         self._knot_a, self._knot_b = _core.knot(self._key, 0), _core.knot(self._key, 1)
         ilo, ihi = s.slip_range
         self._slip_fixed = "slip_ratio" in opts
-        self.slip_ratio = opts.get("slip_ratio", ilo + (ihi - ilo) * float(hdr[_core.H_SLIP0]))
+        self.slip_ratio = opts.get("slip_ratio", float(_core.slip_level(
+            s.slip_mode, s.slip_range, float(hdr[_core.H_SLIP0]))))
         if s.pool is not None:
             self._soil = min(int(hdr[_core.H_SOIL] * len(s.pool)), len(s.pool) - 1)
             s.pool.table(self._soil)
@@ -367,8 +371,10 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
             if slip < lo:
                 slip = 2.0 * lo - slip
             return lo if slip < lo else (hi if slip > hi else slip)
-        if mode == "steps" and _core.uniform(self._key, c + _core.S_JUMP) < _core.STEP_JUMP_PROB:
-            return lo + (hi - lo) * _core.uniform(self._key, c + _core.S_LEVEL)
+        if (mode in ("steps", "log_steps")
+                and _core.uniform(self._key, c + _core.S_JUMP) < _core.STEP_JUMP_PROB):
+            return float(_core.slip_level(mode, s.slip_range,
+                                          _core.uniform(self._key, c + _core.S_LEVEL)))
         return slip
 
     def _evaluate(self, observe: bool = True):

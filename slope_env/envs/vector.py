@@ -362,7 +362,8 @@ class SlopeTractionVectorEnv(VectorEnv):
             self.slip_ratio[idx] = opts["slip_ratio"]
             self._slip_fixed[idx] = True
         else:
-            self.slip_ratio[idx] = ilo + (ihi - ilo) * hdr[:, _core.H_SLIP0]
+            self.slip_ratio[idx] = _core.slip_level(s.slip_mode, s.slip_range,
+                                                    hdr[:, _core.H_SLIP0])
             self._slip_fixed[idx] = False
         if s.pool is not None:
             k = np.minimum((hdr[:, _core.H_SOIL] * len(s.pool)).astype(np.int64),
@@ -418,9 +419,10 @@ class SlopeTractionVectorEnv(VectorEnv):
             new = np.where(new < lo, 2.0 * lo - new, new)
             np.maximum(new, lo, out=new)
             np.minimum(new, hi, out=new)
-        elif s.slip_mode == "steps":
+        elif s.slip_mode in ("steps", "log_steps"):
             jump = _core.uniforms(self._key, counter + _core.S_JUMP) < _core.STEP_JUMP_PROB
-            level = lo + (hi - lo) * _core.uniforms(self._key, counter + _core.S_LEVEL)
+            level = _core.slip_level(s.slip_mode, s.slip_range,
+                                     _core.uniforms(self._key, counter + _core.S_LEVEL))
             new = np.where(jump, level, slip)
         else:
             new = slip

@@ -73,3 +73,46 @@ def test_train_cli_resume(tmp_path, pendulum_run, pendulum_yaml):
     assert train_cli.main([*common, "--resume", "--timesteps", "3072"]) == 0
     agent = load_trained_agent(out / "ppo" / "Pendulum-v1" / "seed_0" / "model.zip")
     assert agent.model.num_timesteps == 3072
+
+
+SLOPE_YAML = """\
+SlopeTraction-v0:
+  n_envs: 8
+  n_timesteps: 1024
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=True)"
+  n_steps: 64
+  batch_size: 256
+  n_epochs: 1
+  gamma: 0.2
+"""
+
+
+@pytest.mark.parametrize("env_kwargs", [None, {}, {"slip_mode": "steps"}])
+def test_training_distribution_is_the_default_and_recorded(tmp_path, env_kwargs):
+    """No env keywords: the env id's training distribution; {}: the env as registered."""
+    import yaml
+
+    from agents.envs import TRAINING_ENV_KWARGS, make_training_env
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(SLOPE_YAML)
+    cfg = pendulum_config(tmp_path / "runs", hp, env_id="SlopeTraction-v0", eval_freq=10**6,
+                          n_eval_episodes=1, checkpoint_freq=10**6, env_kwargs=env_kwargs)
+    run = train(cfg)
+    saved = yaml.safe_load((run / "config.yml").read_text())["env_kwargs"]
+    expected = TRAINING_ENV_KWARGS["SlopeTraction-v0"] if env_kwargs is None else env_kwargs
+    assert saved == expected
+    venv = make_training_env("SlopeTraction-v0", 2, 0, saved)
+    inner = venv.venv.venv.unwrapped  # VecMonitor -> SB3 adapter -> native vector env
+    assert inner.max_episode_steps == saved.get("max_episode_steps", 200)
+    assert inner.setup.slip_mode == saved.get("slip_mode", "ou")
+    venv.close()
+
+
+def test_train_cli_env_kwargs():
+    import train as train_cli
+
+    assert train_cli.parse_args([]).env_kwargs is None          # the training distribution
+    assert train_cli.parse_args(["--env-kwargs"]).env_kwargs == []  # the env as registered
+    assert train_cli.main(["--env-kwargs", "slip_mode"]) == 2     # not KEY=VALUE: clear error

@@ -187,7 +187,7 @@ def test_reset_options_hold_slope_and_slip_constant():
         env.reset(options={"slop": 0.1})
 
 
-@pytest.mark.parametrize("mode", ["ou", "steps", "constant"])
+@pytest.mark.parametrize("mode", ["ou", "steps", "log_steps", "constant"])
 def test_slip_modes_stay_in_range(mode):
     env = gym.make("SlopeTraction-v0", slip_mode=mode, slip_range=(0.1, 0.3))
     _, info = env.reset(seed=1)
@@ -300,3 +300,16 @@ def test_constructor_validation():
         SlopeTractionEnv(eccentricity_range=(-0.4, 0.4))
     with pytest.raises(ValueError, match="render_mode"):
         SlopeTractionEnv(render_mode="human")
+
+
+def test_log_steps_levels_are_log_uniform():
+    """As many episodes start in the lower octave of the slip range as in the upper."""
+    lo, hi = 0.05, 0.4
+    vec = gym.make_vec("SlopeTraction-v0", num_envs=4000, vectorization_mode="vector_entry_point",
+                       slip_mode="log_steps", slip_range=(lo, hi))
+    _, info = vec.reset(seed=3)
+    u = np.log(info["slip_ratio"] / lo) / np.log(hi / lo)  # uniform on [0, 1) if log-uniform
+    assert np.all((u >= 0) & (u < 1))
+    counts = np.histogram(u, bins=4, range=(0, 1))[0]
+    assert np.all(np.abs(counts - 1000) < 150), counts
+    vec.close()

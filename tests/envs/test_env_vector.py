@@ -145,3 +145,8 @@ def test_sb3_ppo_learns_a_few_steps():
     model.learn(64)
     action, _ = model.predict(venv.reset(), deterministic=True)
     assert action.shape == (4, 2)
+
+
+def test_vector_env_equals_single_envs_with_log_uniform_slip_steps():
+    _compare("SlopeTraction-v0", AutoresetMode.NEXT_STEP, steps=80, n=3, slip_mode="log_steps",
+             slip_range=(0.03, 0.45))
