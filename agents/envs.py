@@ -38,7 +38,7 @@ DEFAULT_ENV_ID = "SlopeTraction-v0"
 #: slip, it changes by ~60 N per 0.01 of slip). Why, measured: docs/agents.md. Held-out
 #: evaluation and the benchmark suite always run the env as registered.
 _TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20,
-                          "slip_mode": "log_steps", "slip_range": [0.035, 0.45]}
+                          "slip_mode": "log_steps", "slip_range": [0.035, 0.55]}
 TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
     env_id: dict(_TRAINING_DISTRIBUTION)
     for env_id in ("SlopeTraction-v0", "SlopeTractionWide-v0", "SlopeTractionRandomSoil-v0")

@@ -6,9 +6,12 @@
 # along the way), so a short horizon (gamma 0.2) gives the cleanest advantages -- the
 # slip and slope innovations, not the action, dominate longer returns. 64 copies of
 # the native vector env with 1024-sample minibatches keep the per-sample cost low.
+# 6e5 steps: the policy map's cells next to the T_D = 0 line need them (docs/agents.md).
+# train.py runs the training copies with agents.envs.TRAINING_ENV_KWARGS (Zoo: pass them
+# as --env-kwargs, see docs/agents.md).
 SlopeTraction-v0: &slope_traction
   n_envs: 64
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   n_steps: 64

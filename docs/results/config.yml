@@ -2,14 +2,20 @@ algo: ppo
 env_id: SlopeTraction-v0
 seed: 0
 n_envs: 64
-n_timesteps: 300000
+n_timesteps: 600000
 normalize: true
-env_kwargs: {}
+env_kwargs:
+  initial_mechanism: random
+  max_episode_steps: 20
+  slip_mode: log_steps
+  slip_range:
+  - 0.035
+  - 0.55
 hyperparams_file: agents/hyperparams/ppo.yml
 hyperparams:
   SlopeTraction-v0:
     n_envs: 64
-    n_timesteps: 300000.0
+    n_timesteps: 600000.0
     policy: MlpPolicy
     normalize: dict(norm_obs=True, norm_reward=True)
     n_steps: 64
@@ -28,7 +34,13 @@ train_config:
   n_envs: null
   output_dir: runs
   hyperparams_file: null
-  env_kwargs: {}
+  env_kwargs:
+    initial_mechanism: random
+    max_episode_steps: 20
+    slip_mode: log_steps
+    slip_range:
+    - 0.035
+    - 0.55
   eval_freq: 20000
   n_eval_episodes: 16
   checkpoint_freq: 50000
@@ -37,7 +49,7 @@ train_config:
   progress_bar: false
   tensorboard: true
   resume: false
-  overwrite: true
+  overwrite: false
   device: cpu
 versions:
   stable_baselines3: 2.9.2
