@@ -84,6 +84,67 @@ def cache_dir() -> Path:
     return Path(env).expanduser() if env else Path.home() / ".cache" / "slope_env"
 
 
+#: Default size limit of the cache (``$SLOPE_ENV_CACHE_MAX_MB`` overrides it).
+CACHE_MAX_MB = 1024.0
+
+
+def cache_max_bytes() -> int:
+    """The cache's size limit in bytes (``$SLOPE_ENV_CACHE_MAX_MB``, default 1024 MB)."""
+    text = os.environ.get("SLOPE_ENV_CACHE_MAX_MB")
+    try:
+        mb = float(text) if text else CACHE_MAX_MB
+    except ValueError:
+        raise ValueError(f"SLOPE_ENV_CACHE_MAX_MB={text!r}: must be a number of megabytes"
+                         ) from None
+    return int(max(mb, 0.0) * 2**20)
+
+
+def prune_cache(directory: Path | None = None, max_bytes: int | None = None,
+                keep: Sequence[Path] = ()) -> list[Path]:
+    """Delete the least recently used cache files until the cache fits ``max_bytes``.
+
+    Every model change (parameters, options or the model's source) keys new tables, so
+    old ones pile up; a load marks a file used (its mtime). Files in ``keep`` are never
+    deleted. Returns the deleted paths. Only ``response-*.npz`` / ``optimum-*.npz`` files
+    are considered: a cache is rebuilt on demand, nothing else in the folder is touched.
+    """
+    directory = Path(directory) if directory is not None else cache_dir()
+    max_bytes = cache_max_bytes() if max_bytes is None else int(max_bytes)
+    keep_set = {Path(k).resolve() for k in keep}
+    files = []
+    for pattern in ("response-*.npz", "optimum-*.npz"):
+        for path in directory.glob(pattern):
+            try:
+                st = path.stat()
+            except OSError:  # removed meanwhile
+                continue
+            files.append((st.st_mtime, st.st_size, path))
+    total = sum(size for _, size, _ in files)
+    deleted = []
+    for _, size, path in sorted(files, key=lambda f: f[0]):
+        if total <= max_bytes:
+            break
+        if path.resolve() in keep_set:
+            continue
+        try:
+            path.unlink()
+        except OSError:
+            continue
+        total -= size
+        deleted.append(path)
+    if deleted:
+        log.info("table cache: pruned %d least recently used files from %s", len(deleted),
+                 directory)
+    return deleted
+
+
+def _mark_used(path: Path) -> None:
+    try:
+        os.utime(path)
+    except OSError:  # a read-only cache still works
+        pass
+
+
 # ---------------------------------------------------------------------------------------
 # Grid
 # ---------------------------------------------------------------------------------------
@@ -610,7 +671,9 @@ class ResponseTable:
         path = directory / f"response-{table_key(identity, grid)}.npz"
         if path.exists() and not rebuild:
             try:
-                return cls.load(path, identity, grid)
+                table = cls.load(path, identity, grid)
+                _mark_used(path)
+                return table
             except Exception as err:  # noqa: BLE001 -- any unreadable file is rebuilt
                 warnings.warn(f"slope_env: table cache {path} unusable ({err!r}); rebuilding",
                               TableCacheWarning, stacklevel=2)
@@ -618,6 +681,7 @@ class ResponseTable:
         table = cls.build(model, grid, directory=directory)
         try:
             table.save(path)
+            prune_cache(directory, keep=[path])
         except OSError as err:
             log.warning("table: could not write cache %s: %s", path, err)
         return table
@@ -658,6 +722,7 @@ def _safety_box_optimum(model: Any, grid: TableGrid, directory: Path | None = No
             got = (z["e_opt"], z["h_opt"], z["t_opt"])
         if not all(g.shape == shape and np.isfinite(g).all() for g in got):
             raise ValueError("shape or values")
+        _mark_used(path)
         _OPTIMA[key] = got
         return got
     except FileNotFoundError:

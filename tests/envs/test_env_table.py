@@ -19,6 +19,7 @@ from slope_env.envs.table import (
     TableGrid,
     _aligned_axis,
     get_table,
+    prune_cache,
     table_key,
 )
 
@@ -123,7 +124,10 @@ def test_cache_round_trip_atomic_and_keyed(tmp_cache):
     model = SyntheticModel()
     t1 = get_table(model, GRID)
     files = sorted(p.name for p in tmp_cache.iterdir())
-    assert files == [f"response-{t1.key}.npz"]  # no temporary file left behind
+    # the table (and the optimum, unless another test memoised it), no temporary file
+    assert f"response-{t1.key}.npz" in files
+    assert all(f.endswith(".npz") and f.split("-")[0] in ("response", "optimum")
+               for f in files), files
     calls = model.calls
     from slope_env.envs import table as table_mod
 
@@ -152,6 +156,39 @@ def test_corrupt_cache_file_is_rebuilt_with_a_warning(tmp_cache):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         get_table(model, GRID)  # the rebuilt file is good again
+
+
+def test_cache_is_pruned_least_recently_used_first(tmp_cache, monkeypatch):
+    import os
+
+    tmp_cache.mkdir(parents=True)
+    for k, age in enumerate((300, 200, 100)):  # response-0 is the oldest
+        path = tmp_cache / f"response-{k}.npz"
+        path.write_bytes(b"x" * 1000)
+        os.utime(path, (path.stat().st_atime, path.stat().st_mtime - age))
+    (tmp_cache / "notes.txt").write_bytes(b"y" * 5000)  # not a cache file: never touched
+    assert prune_cache(tmp_cache, max_bytes=5000) == []
+    deleted = prune_cache(tmp_cache, max_bytes=1500, keep=[tmp_cache / "response-0.npz"])
+    assert sorted(p.name for p in deleted) == ["response-1.npz", "response-2.npz"]
+    assert sorted(p.name for p in tmp_cache.iterdir()) == ["notes.txt", "response-0.npz"]
+    # a real table: loading it marks it used, a build prunes under the limit from the env
+    model = SyntheticModel()
+    t1 = get_table(model, GRID)
+    path = tmp_cache / f"response-{t1.key}.npz"
+    os.utime(path, (0, 0))
+    from slope_env.envs import table as table_mod
+
+    table_mod._MEMORY.clear()
+    get_table(model, GRID)
+    assert path.stat().st_mtime > 1e9  # touched by the load
+    monkeypatch.setenv("SLOPE_ENV_CACHE_MAX_MB", "0")
+    table_mod._MEMORY.clear()
+    get_table(SyntheticModel(scale=1.1), GRID)  # a new table: everything older goes
+    assert not path.exists() and not (tmp_cache / "response-0.npz").exists()
+    assert (tmp_cache / "notes.txt").exists()
+    monkeypatch.setenv("SLOPE_ENV_CACHE_MAX_MB", "lots")
+    with pytest.raises(ValueError, match="SLOPE_ENV_CACHE_MAX_MB"):
+        prune_cache(tmp_cache)
 
 
 def test_wrong_shapes_are_rejected():
