@@ -16,8 +16,9 @@ points or nodes.
 
 Where the time goes, and why it is small: each iteration evaluates both wheels once.
 The iteration starts from unknowns *and* Jacobians interpolated off a grid of solved
-states over the operating range (built once per model, ~0.5 s, in two levels: a coarse
-grid from a static guess, a finer one from the coarse), and keeps the Jacobian current
+states over the operating range (built once per parameter set and process, ~0.5 s, in
+two levels: a coarse grid from a static guess, a finer one from the coarse; models with
+the same parameters share it), and keeps the Jacobian current
 by Broyden updates, so a solve needs no finite differences: about four evaluations of
 each wheel per point from a guess ~1e-3 off to residuals below 1e-10. A point's last
 evaluation is at its solution and is kept, not repeated; batches are solved in chunks
@@ -177,6 +178,9 @@ def _take(piece: dict, pos: np.ndarray) -> dict:
             out[k] = v[pos]
     return out
 
+
+#: Predictor grids by (model key, grid levels): models with the same parameters share one.
+_PREDICTORS: dict[tuple[str, int], tuple] = {}
 
 #: The 16 corners of a cell of the predictor grid, as 0/1 offsets along the 4 axes.
 _CORNER_BITS = (np.arange(16)[:, None] >> np.arange(4)[None, :]) & 1
@@ -466,6 +470,8 @@ class TractionModel:
         where there is none)."""
         n = inp["slope"].size
         if self._predictor is None:
+            self._predictor = _PREDICTORS.get((self.cache_key, id(self._PRED_LEVELS)))
+        if self._predictor is None:
             self._predictor = False  # re-entrancy: the first grid is solved without one
             for axes in self._PRED_LEVELS:
                 jac: list = []
@@ -475,6 +481,7 @@ class TractionModel:
                               st.rear_load], axis=-1)
                 self._predictor = (axes, np.concatenate(
                     [x, jac[0].reshape(x.shape[:-1] + (16,))], axis=-1))
+            _PREDICTORS[(self.cache_key, id(self._PRED_LEVELS))] = self._predictor
         if self._predictor is False:
             return np.full((n, 4), np.nan), np.full((n, 4, 4), np.nan)
         axes, table = self._predictor
