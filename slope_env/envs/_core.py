@@ -216,6 +216,32 @@ def slip_level(mode: str, slip_range: tuple[float, float], u):
     return lo + (hi - lo) * u
 
 
+def initial_mechanism(setup: Setup, u_e, u_h):
+    """The initial (e, H) from uniforms ``u_e``, ``u_h`` in [0, 1): for ``"random"``
+    uniform in the safety box ∩ the mechanism's range, else (0, 0) clipped to the range."""
+    s = setup
+    if s.initial_mechanism == "random":
+        elo = max(s.eccentricity_range[0], s.safety_eccentricity_range[0])
+        ehi = min(s.eccentricity_range[1], s.safety_eccentricity_range[1])
+        hlo = max(s.hook_height_range[0], s.safety_hook_height_range[0])
+        hhi = min(s.hook_height_range[1], s.safety_hook_height_range[1])
+        return elo + (ehi - elo) * u_e, hlo + (hhi - hlo) * u_h
+    return (min(max(0.0, s.eccentricity_range[0]), s.eccentricity_range[1]),
+            min(max(0.0, s.hook_height_range[0]), s.hook_height_range[1]))
+
+
+#: The setup quantities both envs expose as attributes (rates, ranges, weight).
+PUBLIC_ATTRIBUTES = ("eccentricity_rate", "hook_height_rate", "eccentricity_range",
+                     "hook_height_range", "safety_eccentricity_range",
+                     "safety_hook_height_range", "weight", "slope_range", "slip_range")
+
+
+def expose(env: Any, setup: Setup) -> None:
+    """Copy :data:`PUBLIC_ATTRIBUTES` of ``setup`` onto ``env``."""
+    for name in PUBLIC_ATTRIBUTES:
+        setattr(env, name, getattr(setup, name))
+
+
 def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                slip_noise: float = 0.0,
                slope_range: tuple[float, float] = (0.0, math.pi / 18.0),

@@ -188,15 +188,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
         s = self.setup
         self.observation_space = s.observation_space
         self.action_space = s.action_space
-        self.eccentricity_rate = s.eccentricity_rate
-        self.hook_height_rate = s.hook_height_rate
-        self.eccentricity_range = s.eccentricity_range
-        self.hook_height_range = s.hook_height_range
-        self.safety_eccentricity_range = s.safety_eccentricity_range
-        self.safety_hook_height_range = s.safety_hook_height_range
-        self.weight = s.weight
-        self.slope_range = s.slope_range
-        self.slip_range = s.slip_range
+        _core.expose(self, s)
         self._renderer = None
         self._obs_lo = [float(v) for v in s.observation_space.low]
         self._obs_hi = [float(v) for v in s.observation_space.high]
@@ -241,7 +233,6 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
             self._terrain_c, self._terrain_r = 0.5 * (lo + hi), 0.5 * (hi - lo)
         self._knot_k = 0
         self._knot_a, self._knot_b = _core.knot(self._key, 0), _core.knot(self._key, 1)
-        ilo, ihi = s.slip_range
         self._slip_fixed = "slip_ratio" in opts
         self.slip_ratio = opts.get("slip_ratio", float(_core.slip_level(
             s.slip_mode, s.slip_range, float(hdr[_core.H_SLIP0]))))
@@ -249,16 +240,7 @@ class SlopeTractionEnv(gym.Env[np.ndarray, np.ndarray]):
             self._soil = min(int(hdr[_core.H_SOIL] * len(s.pool)), len(s.pool) - 1)
             s.pool.table(self._soil)
             self._offset = self._soil * s.pool.n_nodes
-        if s.initial_mechanism == "random":
-            elo = max(s.eccentricity_range[0], s.safety_eccentricity_range[0])
-            ehi = min(s.eccentricity_range[1], s.safety_eccentricity_range[1])
-            hlo = max(s.hook_height_range[0], s.safety_hook_height_range[0])
-            hhi = min(s.hook_height_range[1], s.safety_hook_height_range[1])
-            e0 = elo + (ehi - elo) * float(hdr[_core.H_E0])
-            h0 = hlo + (hhi - hlo) * float(hdr[_core.H_H0])
-        else:
-            e0 = min(max(0.0, s.eccentricity_range[0]), s.eccentricity_range[1])
-            h0 = min(max(0.0, s.hook_height_range[0]), s.hook_height_range[1])
+        e0, h0 = _core.initial_mechanism(s, float(hdr[_core.H_E0]), float(hdr[_core.H_H0]))
         self.eccentricity = opts.get("eccentricity", e0)
         self.hook_height = opts.get("hook_height", h0)
         self.position = 0.0

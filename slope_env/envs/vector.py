@@ -69,15 +69,7 @@ class SlopeTractionVectorEnv(VectorEnv):
         self.single_action_space = s.action_space
         self.observation_space = batch_space(s.observation_space, self.num_envs)
         self.action_space = batch_space(s.action_space, self.num_envs)
-        self.eccentricity_rate = s.eccentricity_rate
-        self.hook_height_rate = s.hook_height_rate
-        self.eccentricity_range = s.eccentricity_range
-        self.hook_height_range = s.hook_height_range
-        self.safety_eccentricity_range = s.safety_eccentricity_range
-        self.safety_hook_height_range = s.safety_hook_height_range
-        self.weight = s.weight
-        self.slope_range = s.slope_range
-        self.slip_range = s.slip_range
+        _core.expose(self, s)
         n = self.num_envs
         self._interp = (s.pool.interpolator if s.pool is not None
                         else s.table.interpolator)  # type: ignore[union-attr]
@@ -357,7 +349,6 @@ class SlopeTractionVectorEnv(VectorEnv):
             self._c[idx], self._r[idx] = opts["slope"], 0.0
         else:
             self._c[idx], self._r[idx] = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        ilo, ihi = s.slip_range
         if "slip_ratio" in opts:
             self.slip_ratio[idx] = opts["slip_ratio"]
             self._slip_fixed[idx] = True
@@ -371,16 +362,7 @@ class SlopeTractionVectorEnv(VectorEnv):
             s.pool.ensure(k)
             self.soil_index[idx] = k
             self._offset[idx] = k * s.pool.n_nodes
-        if s.initial_mechanism == "random":
-            elo = max(s.eccentricity_range[0], s.safety_eccentricity_range[0])
-            ehi = min(s.eccentricity_range[1], s.safety_eccentricity_range[1])
-            hlo = max(s.hook_height_range[0], s.safety_hook_height_range[0])
-            hhi = min(s.hook_height_range[1], s.safety_hook_height_range[1])
-            e0 = elo + (ehi - elo) * hdr[:, _core.H_E0]
-            h0 = hlo + (hhi - hlo) * hdr[:, _core.H_H0]
-        else:
-            e0 = min(max(0.0, s.eccentricity_range[0]), s.eccentricity_range[1])
-            h0 = min(max(0.0, s.hook_height_range[0]), s.hook_height_range[1])
+        e0, h0 = _core.initial_mechanism(s, hdr[:, _core.H_E0], hdr[:, _core.H_H0])
         self.eccentricity[idx] = opts.get("eccentricity", e0)
         self.hook_height[idx] = opts.get("hook_height", h0)
         self.position[idx] = 0.0
