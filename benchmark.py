@@ -1,7 +1,8 @@
 """The benchmark matrix: algorithms × registered tasks × seeds, as Ray Tune trials.
 
     python benchmark.py --quick                     # ≤ 3 min: PPO, every task, 2 seeds
-    python benchmark.py                             # PPO × every task × 5 seeds
+    python benchmark.py                             # PPO, A2C, SAC, TD3 × every task × 5 seeds
+                                                    # (+ PPO-Lagrangian on the constrained one)
     python benchmark.py --address ray://head:10001  # on a running Ray cluster
     python benchmark.py --quick                     # after a kill: only unfinished trials run
 
@@ -18,7 +19,14 @@ import sys
 import time
 from pathlib import Path
 
-from agents.benchmark import ALGORITHMS, Matrix, registered_tasks, run_sweep, write_results
+from agents.benchmark import (
+    ALGORITHMS,
+    DEFAULT_ALGORITHMS,
+    Matrix,
+    registered_tasks,
+    run_sweep,
+    write_results,
+)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -26,7 +34,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--quick", action="store_true",
                    help="the quick matrix: 2 seeds, each algorithm's quick budget, 20 episodes")
     p.add_argument("--algos", nargs="+", default=None, choices=sorted(ALGORITHMS),
-                   help="algorithms (default ppo)")
+                   help="algorithms (default: " + " ".join(DEFAULT_ALGORITHMS) + "; --quick: ppo)")
     p.add_argument("--tasks", nargs="+", default=None,
                    help="env ids (default: every id slope_env registers)")
     p.add_argument("--seeds", type=int, nargs="+", default=None,

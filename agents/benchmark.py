@@ -36,6 +36,7 @@ from agents.leaderboard import gather, leaderboard_markdown, write_results  # no
 from agents.matrix import (  # noqa: F401
     ALGORITHMS,
     BASELINE_NAMES,
+    DEFAULT_ALGORITHMS,
     LEADERBOARD_FILE,
     LEDGER_DIR,
     MATRIX_FILE,

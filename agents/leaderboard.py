@@ -49,10 +49,28 @@ def _interval(values: list[float], seed: int) -> list[float]:
     return list(bootstrap_ci(np.asarray(values, dtype=np.float64), seed=seed))
 
 
+def task_cost_limit(task: str) -> float | None:
+    """The registered ``cost_limit`` of ``task`` (per episode of its registered length, the
+    suite's episodes), or None: not a constrained task (or not a registered id)."""
+    import gymnasium as gym
+
+    from agents.envs import register_envs
+
+    register_envs()
+    try:
+        limit = gym.spec(task).kwargs.get("cost_limit")
+    except gym.error.Error:
+        return None
+    return None if limit is None else float(limit)
+
+
 def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str, Any]],
-         refs: dict[str, dict[str, Any]] | None, n_blocks: int, seed: int) -> dict[str, Any]:
+         refs: dict[str, dict[str, Any]] | None, n_blocks: int, seed: int,
+         cost_limit: float | None = None) -> dict[str, Any]:
     """One leaderboard row: the mean over runs of each per-run suite metric and its 95 % CI
-    (percentile bootstrap over runs; one run: over the suite's episodes)."""
+    (percentile bootstrap over runs; one run: over the suite's episodes). On a constrained
+    task (``cost_limit`` not None) a run is *feasible* when its mean cost per suite episode
+    is within the limit; the row says how many of its runs are."""
     row: dict[str, Any] = {"agent": name, "kind": kind, "n_runs": len(runs),
                            "ci_over": "runs" if len(runs) > 1 else "episodes"}
     per_run: dict[str, list[float]] = {}
@@ -95,6 +113,10 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
     costs = [float(_arr(r, "costs").mean()) for r in runs]
     put("mean_cost", costs, list(bootstrap_ci(_arr(runs[0], "costs"), seed=seed))
         if np.isfinite(costs[0]) else None)
+    if cost_limit is not None:
+        ok = [bool(np.isfinite(c) and c <= cost_limit) for c in costs]
+        row.update(cost_limit=cost_limit, feasible_runs=int(sum(ok)), feasible=all(ok))
+        per_run["feasible"] = ok
     if extras and "timesteps" in extras[0]:
         put("timesteps", [float(e["timesteps"]) for e in extras], [extras[0]["timesteps"]] * 2)
         put("train_wall_time_s", [float(e["train_wall_time_s"]) for e in extras],
@@ -113,7 +135,9 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
     records = _records(matrix, out)
     tasks: dict[str, list[dict[str, Any]]] = {}
     normalised_tasks: list[str] = []
+    limits = {task: task_cost_limit(task) for task in matrix.tasks}
     for task in matrix.tasks:
+        limit = limits[task]
         base = records.get(f"baselines/{task}")
         refs = None
         if base and {"oracle", "untuned", "paper_rule"} <= set(base["agents"]):
@@ -122,25 +146,33 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         rows = []
         if base:
             for name, run in base["agents"].items():
-                rows.append(_row(name, "baseline", [run], [], refs, matrix.n_blocks, seed))
+                rows.append(_row(name, "baseline", [run], [], refs, matrix.n_blocks, seed,
+                                 limit))
         for algo in matrix.algorithms:
             recs = [records[k] for s in matrix.seeds
                     if (k := f"{algo}/{task}/seed_{s}") in records]
             if recs:
                 rows.append(_row(algo, "learner", [r["agents"][algo] for r in recs], recs,
-                                 refs, matrix.n_blocks, seed))
+                                 refs, matrix.n_blocks, seed, limit))
         tasks[task] = rows
 
-    # A task on which some agent beats the oracle beyond its CI has no trustworthy optimum
-    # as it stands (its scores are not on the 0-1 scale): listed, and kept out of the
-    # aggregates, which would otherwise mix scales.
+    # A task on which some feasible agent beats the oracle beyond its CI has no trustworthy
+    # optimum as it stands (its scores are not on the 0-1 scale): listed, and kept out of the
+    # aggregates, which would otherwise mix scales. On a constrained task a row over the cost
+    # limit is infeasible: it buys T_D by breaking the constraint, so scoring above the oracle
+    # (the best feasible controller) is what it is expected to do, not a fault of the oracle.
+    # Constrained tasks are ranked on their own table and kept out of the cross-task
+    # aggregates: a return there means nothing without its cost.
     beaten: dict[str, list[str]] = {}
     for task in normalised_tasks:
-        above = [r["agent"] for r in tasks[task]
-                 if r.get("normalized_score_ci95") and r["normalized_score_ci95"][0] > 1 + 1e-9]
+        above = [r["agent"] for r in tasks[task] if r.get("feasible", True)
+                 and r.get("normalized_score_ci95") and r["normalized_score_ci95"][0] > 1 + 1e-9]
         if above:
             beaten[task] = above
-    aggregated_tasks = [t for t in normalised_tasks if t not in beaten]
+    constrained = [t for t in matrix.tasks if limits[t] is not None]
+    infeasible = {t: [r["agent"] for r in tasks[t] if not r.get("feasible", True)]
+                  for t in constrained}
+    aggregated_tasks = [t for t in normalised_tasks if t not in beaten and t not in constrained]
 
     # rliable over the (run × (task, block)) matrix of normalised scores of every row that
     # has all the normalised tasks with the same runs
@@ -180,6 +212,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
     missing = [t["key"] for t in matrix.trials() if t["key"] not in records]
     return {"matrix": matrix.to_dict(), "tasks": tasks, "normalised_tasks": normalised_tasks,
             "oracle_beaten": beaten, "aggregated_tasks": aggregated_tasks,
+            "constrained_tasks": {t: limits[t] for t in constrained},
+            "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
             "performance_profiles": profiles, "missing_trials": missing,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
@@ -220,23 +254,36 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
         lines += [f"## {task}", ""]
         if not normalised:
             lines += ["Not a SlopeTraction env: no optimum, so raw return only.", ""]
+        limit = results.get("constrained_tasks", {}).get(task)
+        if limit is not None:
+            bad = results.get("infeasible", {}).get(task, [])
+            lines += [f"Constrained task: cost limit {limit:g} per suite episode (Σ "
+                      "info[\"cost\"]). A run over it is **infeasible**: it buys T_D by "
+                      "breaking the constraint, so its score is not comparable with the "
+                      "feasible rows' and the oracle (the best feasible controller) is not "
+                      "beaten by it. Ranked on this table only, not in the aggregates."
+                      + (f" Infeasible here: {', '.join(bad)}." if bad else ""), ""]
         if task in results.get("oracle_beaten", {}):
             lines += [f"**The oracle is beaten on this task** (normalised score above 1 beyond "
                       f"its CI: {', '.join(results['oracle_beaten'][task])}): as the task stands "
                       "its oracle is not the optimum of the return, so its scores are not on "
                       "the 0–1 scale; see the oracle's cost. Left out of the aggregates.", ""]
+        feas_head, feas_rule = (" feasible runs |", "---:|") if limit is not None else ("", "")
         lines += [
             "| agent | runs | normalised score | gain over paper's rule | steady-state regret "
-            f"(N{f', steps ≥ {ramp}' if ramp else ''}) | mean cost | mean return | env steps | "
-            "train wall time (s) |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+            f"(N{f', steps ≥ {ramp}' if ramp else ''}) | mean cost |{feas_head} mean return | "
+            "env steps | train wall time (s) |",
+            f"|---|---:|---:|---:|---:|---:|{feas_rule}---:|---:|---:|",
         ]
         for r in rows:
             label = f"**{r['agent']}**" if r["kind"] == "learner" else r["agent"]
+            if not r.get("feasible", True):
+                label += " (infeasible)"
+            feas = f" {r['feasible_runs']}/{r['n_runs']} |" if limit is not None else ""
             lines.append(
                 f"| {label} | {r['n_runs']} | {_ci(r, 'normalized_score', 4)} | "
                 f"{_ci(r, 'gain_over_paper_rule', 3)} | {_ci(r, 'steady_state_regret_N', 1)} | "
-                f"{_ci(r, 'mean_cost', 2)} | {_ci(r, 'mean_return', 3)} | "
+                f"{_ci(r, 'mean_cost', 2)} |{feas} {_ci(r, 'mean_return', 3)} | "
                 f"{_ci(r, 'timesteps', 0)} | {_ci(r, 'train_wall_time_s', 1)} |")
         lines.append("")
     agg = results["aggregates"]["normalized_score"]

@@ -32,7 +32,8 @@ class Algorithm:
     ``timesteps`` / ``n_envs`` are the budget of the default matrix (``n_envs=None``: the
     Zoo file's), ``quick_timesteps`` / ``quick_n_envs`` those of ``--quick``;
     ``hyperparams`` are Zoo keys laid over the task's entry of
-    ``agents/hyperparams/<name>.yml``.
+    ``agents/hyperparams/<name>.yml``; ``tasks`` the ids it is meant for (None: every task),
+    so that a matrix skips the others (a constrained-RL algorithm on a task without a cost).
     """
 
     name: str
@@ -41,6 +42,10 @@ class Algorithm:
     n_envs: int | None = None
     quick_n_envs: int | None = None
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    tasks: tuple[str, ...] | None = None
+
+    def runs_on(self, task: str) -> bool:
+        return self.tasks is None or task in self.tasks
 
 
 #: The algorithms a matrix can name. PPO: the recipe of agents/hyperparams/ppo.yml at its
@@ -58,9 +63,15 @@ ALGORITHMS: dict[str, Algorithm] = {
         # PPO-Lagrangian (agents/lagrangian.py) for the constrained task: its Zoo file
         # agents/hyperparams/ppo_lagrangian.yml has an entry for SlopeTractionStable-v0 only
         Algorithm("ppo_lagrangian", timesteps=600_000, quick_timesteps=16_384,
-                  quick_n_envs=16),
+                  quick_n_envs=16, tasks=("SlopeTractionStable-v0",)),
     ]
 }
+
+#: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): four
+#: general-purpose learners on every task, and PPO-Lagrangian on the constrained one.
+DEFAULT_ALGORITHMS = ("ppo", "a2c", "sac", "td3", "ppo_lagrangian")
+#: ``--quick``'s: one learner, enough to exercise every stage in ≤ 3 minutes.
+QUICK_ALGORITHMS = ("ppo",)
 
 
 def registered_tasks() -> list[str]:
@@ -107,6 +118,11 @@ class Matrix:
                              "(add one to agents.benchmark.ALGORITHMS)")
         if not self.algorithms or not self.tasks or not self.seeds:
             raise ValueError("a matrix needs at least one algorithm, task and seed")
+        idle = [a for a in self.algorithms if not any(ALGORITHMS[a].runs_on(t) for t in self.tasks)]
+        if idle:
+            raise ValueError(f"{idle} run on none of the tasks {self.tasks} (they run on "
+                             + "; ".join(f"{a}: {', '.join(ALGORITHMS[a].tasks or ())}"
+                                         for a in idle) + ")")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"seeds repeat: {self.seeds}")
         if self.n_episodes < self.n_blocks or self.n_blocks < 1:
@@ -121,7 +137,7 @@ class Matrix:
               seeds: list[int] | None = None, timesteps: int | None = None,
               n_episodes: int | None = None, quick: bool = False) -> Matrix:
         """The default matrix (or the quick one), with any of its parts replaced."""
-        algorithms = list(algorithms or ["ppo"])
+        algorithms = list(algorithms or (QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS))
         unknown = [a for a in algorithms if a not in ALGORITHMS]
         if unknown:
             raise ValueError(f"unknown algorithm(s) {unknown}; known: {sorted(ALGORITHMS)}")
@@ -142,14 +158,16 @@ class Matrix:
         return dataclasses.asdict(self)
 
     def trials(self) -> list[dict[str, Any]]:
-        """Every trial: one baselines trial per task (first: they are quick), then the learners."""
+        """Every trial: one baselines trial per task (first: they are quick), then the learners
+        (each algorithm on the tasks it runs on, :meth:`Algorithm.runs_on`)."""
         out: list[dict[str, Any]] = [
             {"key": f"baselines/{task}", "kind": "baselines", "task": task}
             for task in self.tasks
         ]
         out += [{"key": f"{algo}/{task}/seed_{seed}", "kind": "learner", "algo": algo,
                  "task": task, "seed": int(seed)}
-                for algo in self.algorithms for task in self.tasks for seed in self.seeds]
+                for algo in self.algorithms for task in self.tasks for seed in self.seeds
+                if ALGORITHMS[algo].runs_on(task)]
         return out
 
 

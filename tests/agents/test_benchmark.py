@@ -52,14 +52,26 @@ def test_matrix_rejects_bad_input():
         _tiny(tasks=[])
 
 
-def test_the_default_matrix_is_ppo_on_every_registered_task_with_five_seeds():
+def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_seeds():
     m = Matrix.build()
-    assert m.algorithms == ["ppo"] and m.seeds == [0, 1, 2, 3, 4]
+    assert m.algorithms == ["ppo", "a2c", "sac", "td3", "ppo_lagrangian"]
+    assert m.seeds == [0, 1, 2, 3, 4]
     assert m.tasks == registered_tasks() and TASK in m.tasks
-    assert m.timesteps == {"ppo": ALGORITHMS["ppo"].timesteps}
+    assert m.timesteps == {a: ALGORITHMS[a].timesteps for a in m.algorithms}
     trials = m.trials()
-    assert len(trials) == len(m.tasks) * (1 + len(m.seeds))
+    everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
+    assert len(everywhere) >= 4
+    for algo in everywhere:
+        assert {t["task"] for t in trials if t.get("algo") == algo} == set(m.tasks)
+    # PPO-Lagrangian prices a cost: it runs on the constrained task only
+    assert {t["task"] for t in trials if t.get("algo") == "ppo_lagrangian"} == {
+        "SlopeTractionStable-v0"}
+    assert len(trials) == len(m.tasks) * (1 + len(everywhere) * len(m.seeds)) + len(m.seeds)
     assert len({t["key"] for t in trials}) == len(trials)
+    quick = Matrix.build(quick=True)
+    assert quick.algorithms == ["ppo"] and quick.seeds == [0, 1]
+    with pytest.raises(ValueError, match="run on none of the tasks"):
+        Matrix.build(["ppo_lagrangian"], tasks=[TASK])
 
 
 def test_trials_keep_training_and_suite_seeds_apart(tmp_path):
@@ -224,7 +236,9 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     agg = results["aggregates"]["normalized_score"]
     assert agg["ppo"]["n_runs"] == len(matrix.seeds)
     assert TASK in results["aggregated_tasks"]  # the default task's oracle is never beaten
-    assert set(results["aggregated_tasks"]) | set(results["oracle_beaten"]) == set(matrix.tasks)
+    assert (set(results["aggregated_tasks"]) | set(results["oracle_beaten"])
+            | set(results["constrained_tasks"])) == set(matrix.tasks)
+    assert results["constrained_tasks"] == {"SlopeTractionStable-v0": 2.0}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
     assert {"ppo,paper_rule", "oracle,ppo"} <= set(results["probability_of_improvement"])
     board = (out / "leaderboard.md").read_text()
@@ -253,6 +267,44 @@ def test_a_task_whose_oracle_is_beaten_is_flagged_and_left_out_of_the_aggregates
     assert res["aggregated_tasks"] == [] and res["aggregates"]["normalized_score"] == {}
     from agents.benchmark import leaderboard_markdown
 
+    assert "The oracle is beaten on this task" in leaderboard_markdown(res, [])
+
+
+def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_a_beaten_oracle(
+        tmp_path):
+    """SlopeTractionStable-v0 (cost limit 2 per episode): a learner that beats the oracle by
+    paying cost is marked infeasible; one that beats it at zero cost flags the oracle."""
+    task = "SlopeTractionStable-v0"
+    m = _tiny(tasks=[task], algorithms=["ppo"])
+    record = run_trial(m.trials()[0], m, tmp_path)
+    oracle = record["agents"]["oracle"]
+    assert max(oracle["costs"]) == 0.0
+
+    def learner(cost: float) -> None:
+        run = dict(oracle, returns=[r + 1.0 for r in oracle["returns"]],
+                   costs=[cost] * len(oracle["costs"]))
+        key = f"ppo/{task}/seed_0"
+        ledger_path(tmp_path, key).write_text(json.dumps(
+            {"key": key, "status": "done", "kind": "learner", "algo": "ppo", "task": task,
+             "seed": 0, "timesteps": 10, "train_wall_time_s": 1.0, "agents": {"ppo": run}}))
+
+    learner(cost=150.0)  # what reward-only PPO pays on this task
+    res = gather(m, tmp_path, n_resamples=100)
+    rows = {r["agent"]: r for r in res["tasks"][task]}
+    assert res["constrained_tasks"] == {task: 2.0}
+    assert rows["ppo"]["normalized_score"] > 1 and rows["ppo"]["feasible"] is False
+    assert rows["ppo"]["feasible_runs"] == 0 and rows["oracle"]["feasible"] is True
+    assert res["infeasible"] == {task: ["ppo"]} and res["oracle_beaten"] == {}
+    assert task not in res["aggregated_tasks"]
+    from agents.benchmark import leaderboard_markdown
+
+    board = leaderboard_markdown(res, [])
+    assert "**ppo** (infeasible)" in board and "The oracle is beaten" not in board
+    assert "cost limit 2 per suite episode" in board
+
+    learner(cost=0.0)  # the same returns at no cost: the oracle would not be the optimum
+    res = gather(m, tmp_path, n_resamples=100)
+    assert res["oracle_beaten"] == {task: ["ppo"]} and res["infeasible"] == {task: []}
     assert "The oracle is beaten on this task" in leaderboard_markdown(res, [])
 
 
