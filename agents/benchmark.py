@@ -240,6 +240,10 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
             ray.init(address=address, log_to_driver=False)
         else:
             _init_local_ray(ray, num_cpus or os.cpu_count() or 1)
+        sweep["ray"] = {"address": address or "embedded",
+                        "nodes": sum(1 for n in ray.nodes() if n.get("Alive")),
+                        "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
+        _write_json(history_path, [*history, sweep])
         try:
             tuner = tune.Tuner(
                 tune.with_resources(tune_trainable, {"cpu": 1}),
