@@ -22,11 +22,12 @@ from typing import Any
 from agents.baselines import BASELINES
 from agents.envs import DEFAULT_ENV_ID, make_env, parse_env_kwargs
 from agents.hyperparams import ALGORITHMS, DEFAULT_ALGO
-from agents.loading import MODEL_FILE, ModelLoadError, load_trained_agent
+from agents.loading import MODEL_FILE, ModelLoadError
 from agents.report import (
     Benchmark,
     acceptance_line,
     acceptance_text,
+    load_models,
     markdown_table,
     run_benchmark,
     write_report,
@@ -89,20 +90,8 @@ def model_paths(args: argparse.Namespace) -> list[Path]:
 def load_agents(paths: list[Path], args: argparse.Namespace, env_kwargs: dict[str, Any]
                 ) -> dict[str, Any]:
     """Load every model (raising ModelLoadError before anything runs), named by algorithm."""
-    env = make_env(args.env, env_kwargs)
-    agents: dict[str, Any] = {}
-    try:
-        for path in paths:
-            agent = load_trained_agent(path, env, no_normalization=args.no_normalization,
-                                       algo=args.algo)
-            run = Path(path) if Path(path).is_dir() else Path(path).parent
-            agent.name = agent.algo if len(paths) == 1 else f"{agent.algo}_{run.name}"
-            if agent.name in agents:
-                agent.name = f"{agent.algo}_{run.parent.name}_{run.name}"
-            agents[agent.name] = agent
-    finally:
-        env.close()
-    return agents
+    return load_models(paths, args.env, env_kwargs, no_normalization=args.no_normalization,
+                       algo=args.algo)
 
 
 def main(argv: list[str] | None = None) -> int:

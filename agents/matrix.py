@@ -57,7 +57,9 @@ ALGORITHMS: dict[str, Algorithm] = {
         # the budgets of their Zoo files (agents/hyperparams/<name>.yml); docs/agents.md
         # has what each reached on SlopeTraction-v0 and in how much CPU time
         Algorithm("a2c", timesteps=600_000, quick_timesteps=16_384, quick_n_envs=16),
-        Algorithm("sac", timesteps=150_000, quick_timesteps=4_096, quick_n_envs=16),
+        # SAC: 10⁵ steps (its Zoo file: 1.5 × 10⁵) so that the default matrix fits an hour on
+        # 2 cores; seed 0 measured 0.9917 in 71 s of CPU at 10⁵, 0.9956 in 122 s at 1.5 × 10⁵
+        Algorithm("sac", timesteps=100_000, quick_timesteps=4_096, quick_n_envs=16),
         Algorithm("td3", timesteps=150_000, quick_timesteps=4_096, quick_n_envs=16),
         Algorithm("recurrent_ppo", timesteps=300_000, quick_timesteps=16_384, quick_n_envs=16),
         # PPO-Lagrangian (agents/lagrangian.py) for the constrained task: its Zoo file

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +33,7 @@ from agents.evaluation import (
     relative_score_ci,
     suite_seeds,
 )
+from agents.hyperparams import DEFAULT_ALGO
 from agents.loading import load_trained_agent
 
 ACCEPT_SCORE = 0.95
@@ -68,16 +70,26 @@ def _map_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-def load_models(paths: list[Path], env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Agent]:
-    """Load every model (raising :class:`~agents.loading.ModelLoadError` before anything runs)."""
+def load_models(paths: list[Path], env_id: str, env_kwargs: dict[str, Any],
+                no_normalization: bool = False, algo: str = DEFAULT_ALGO) -> dict[str, Agent]:
+    """Load every model (raising :class:`~agents.loading.ModelLoadError` before anything runs),
+    each named by its algorithm: ``<algo>`` for one model, ``<algo>_<run folder>`` for
+    several, with the folder above it (then a number) added until the names are unique —
+    two models are never merged under one name."""
     env = make_env(env_id, env_kwargs)
     agents: dict[str, Agent] = {}
-    for path in paths:
-        agent = load_trained_agent(path, env)
-        run = Path(path) if Path(path).is_dir() else Path(path).parent
-        agent.name = agent.algo if len(paths) == 1 else f"{agent.algo}_{run.name}"
-        agents[agent.name] = agent
-    env.close()
+    try:
+        for path in paths:
+            agent = load_trained_agent(path, env, no_normalization=no_normalization, algo=algo)
+            run = Path(path) if Path(path).is_dir() else Path(path).parent
+            candidates = ([agent.algo] if len(paths) == 1 else []) + [
+                f"{agent.algo}_{run.name}", f"{agent.algo}_{run.parent.name}_{run.name}"]
+            numbered = (f"{candidates[-1]}_{k}" for k in itertools.count(2))
+            name = next(c for c in itertools.chain(candidates, numbered) if c not in agents)
+            agent.name = name
+            agents[name] = agent
+    finally:
+        env.close()
     return agents
 
 

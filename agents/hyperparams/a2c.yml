@@ -1,14 +1,15 @@
 # A2C in RL Baselines3 Zoo format (keyed by env id; drop-in for rl-baselines3-zoo/hyperparams).
-# `python train.py --algo a2c`. The PPO recipe's env side (64 native envs, gamma 0.2 for the
-# greedy-reachable optimum, normalised observations and rewards) with A2C's short rollouts;
-# measured score and wall time: docs/agents.md ("Other algorithms").
+# `python train.py --algo a2c`. The PPO recipe's env side (64 native envs, gamma 0 for the
+# greedy-reachable optimum, normalised observations and rewards) with A2C's short rollouts.
+# Tried on seed 0 (docs/agents.md, "Other algorithms"): gamma 0 scores 0.9832 (gamma 0.2:
+# 0.9738); ReLU units, which help PPO, make A2C settle at H = 35 cm everywhere (0.8988).
 SlopeTraction-v0: &slope_traction
   n_envs: 64
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   n_steps: 8
-  gamma: 0.2
+  gamma: 0.0
   gae_lambda: 0.8
   learning_rate: lin_1e-3
   ent_coef: 0.0

@@ -1,15 +1,17 @@
 # PPO hyperparameters in RL Baselines3 Zoo format (keyed by env id; drop-in for
 # rl-baselines3-zoo/hyperparams/ppo.yml). Tuned so that `python train.py` finishes in
-# well under 5 minutes on a shared 2-core CPU; tuning notes in docs/agents.md.
+# about a minute of CPU on a 2-core machine; tuning notes in docs/agents.md ("The default
+# recipe on ten seeds": this recipe passes the policy-map acceptance on 9 of 10 seeds).
 #
 # Why these values: the best (e, H) is reachable greedily (T_D is monotone in e and H
-# along the way), so a short horizon (gamma 0.2) gives the cleanest advantages -- the
-# slip and slope innovations, not the action, dominate longer returns. 64 copies of
-# the native vector env with 1024-sample minibatches keep the per-sample cost low.
-# 6e5 steps: the policy map's cells next to the T_D = 0 line need them (docs/agents.md).
-# 20 epochs per rollout (was 10): the sign of T_D next to the T_D = 0 line at the low-slip
-# edge, (2 deg, 0.05), is learned from advantages of a few newtons; twice the passes over
-# each rollout pin H there (docs/agents.md, "The default recipe on ten seeds").
+# along the way), so the immediate reward is the whole signal: gamma 0 (advantage =
+# T_D/W - V(s); 0.2 before, whose next-state value only added the slip and slope
+# innovations to the advantages). The cells the acceptance found hard sit next to the
+# T_D = 0 line, where the sign of dT_D/dH -- so where H must go -- flips across a line in
+# (slope, slip) and the whole H range moves T_D by only 9-23 N: ReLU units (Tanh before)
+# draw that line sharply; 8192-sample rollouts (64 envs x 128 steps) in 2048-sample
+# minibatches and 30 passes over each rollout (10, then 20 before) average the few-newton
+# advantages there. 6e5 steps: the policy map's cells next to the T_D = 0 line need them.
 # train.py runs the training copies with agents.envs.TRAINING_ENV_KWARGS (Zoo: pass them
 # as --env-kwargs, see docs/agents.md).
 SlopeTraction-v0: &slope_traction
@@ -17,15 +19,15 @@ SlopeTraction-v0: &slope_traction
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
-  n_steps: 64
-  batch_size: 1024
-  n_epochs: 20
-  gamma: 0.2
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 30
+  gamma: 0.0
   gae_lambda: 0.8
   learning_rate: lin_1e-3
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(activation_fn=nn.ReLU, log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 SlopeTractionWide-v0:
   <<: *slope_traction

@@ -1,7 +1,9 @@
 # SAC in RL Baselines3 Zoo format. `python train.py --algo sac`. SAC at its defaults does
 # ~83 env steps/s here (one gradient step per env step); 16 native envs with 2 gradient
-# steps per 16 transitions trade sample efficiency for wall time. gamma 0.2 as for PPO.
-# Measured score and wall time: docs/agents.md ("Other algorithms").
+# steps per 16 transitions trade sample efficiency for wall time. gamma 0.2.
+# Measured on seed 0 (docs/agents.md, "Other algorithms"): 1.5e5 steps score 0.9956 in
+# 122 s of CPU; the benchmark matrix runs 1e5 (0.9917, 71 s) to fit its hour; one gradient
+# step instead of 2 at 1.5e5: 0.9899 in 60 s.
 SlopeTraction-v0: &slope_traction
   n_envs: 16
   n_timesteps: !!float 1.5e5

@@ -1,7 +1,8 @@
 # TD3 in RL Baselines3 Zoo format. `python train.py --algo td3`. SAC (like TD3) at its defaults does
-# ~83 env steps/s here (one gradient step per env step); 16 native envs with 2 gradient
-# steps per 16 transitions trade sample efficiency for wall time. gamma 0.2 as for PPO.
-# Measured score and wall time: docs/agents.md ("Other algorithms").
+# ~83 env steps/s here (one gradient step per env step); 16 native envs with one gradient
+# step per 16 transitions trade sample efficiency for wall time. gamma 0.2.
+# Tried on seed 0 (docs/agents.md, "Other algorithms"): 1 gradient step per vector step
+# scores 0.9786 in 40 s of CPU, 2 scored 0.9739 in 82 s; exploration noise 0.1: 0.9510.
 SlopeTraction-v0: &slope_traction
   n_envs: 16
   n_timesteps: !!float 1.5e5
@@ -12,7 +13,7 @@ SlopeTraction-v0: &slope_traction
   learning_starts: 2000
   batch_size: 256
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 1
   gamma: 0.2
   tau: 0.02
   noise_type: 'normal'

@@ -89,3 +89,25 @@ def test_any_truncation_is_caught(tmp_path, pendulum_run, fraction):
     path.write_bytes(data[: int(len(data) * fraction)])
     with pytest.raises(ModelLoadError):
         load_trained_agent(path)
+
+
+def test_models_with_the_same_run_folder_name_are_never_merged(pendulum_run, tmp_path):
+    """Two runs named seed_0 (two sweeps, two variants): each keeps a row of its own."""
+    import shutil
+
+    from agents.report import load_models
+
+    copies = []
+    for variant in ("a", "b", "c"):
+        dest = tmp_path / variant / "Pendulum-v1" / pendulum_run.name
+        if variant == "c":  # the folder above seed_0 tells this one from the others
+            dest = tmp_path / "c" / "b" / pendulum_run.name
+        shutil.copytree(pendulum_run, dest)
+        copies.append(dest)
+    one = load_models(copies[:1], "Pendulum-v1", {})
+    assert list(one) == ["ppo"]
+    many = load_models(copies + [copies[0]], "Pendulum-v1", {})
+    assert list(many) == [f"ppo_{pendulum_run.name}", f"ppo_Pendulum-v1_{pendulum_run.name}",
+                          f"ppo_b_{pendulum_run.name}",
+                          f"ppo_Pendulum-v1_{pendulum_run.name}_2"]  # the first one again
+    assert all(agent.name == name for name, agent in many.items())
