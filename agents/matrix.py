@@ -223,4 +223,6 @@ def check_matrix(matrix: Matrix, out: Path, overwrite: bool = False) -> None:
 
         for name in (LEDGER_DIR, "runs", "tune"):
             shutil.rmtree(out / name, ignore_errors=True)
+        # the sweeps of the matrix replaced are not sweeps of this one
+        (out / SWEEPS_FILE).unlink(missing_ok=True)
     _write_json(path, matrix.to_dict())

@@ -1,8 +1,11 @@
 # A2C in RL Baselines3 Zoo format (keyed by env id; drop-in for rl-baselines3-zoo/hyperparams).
-# `python train.py --algo a2c`. The PPO recipe's env side (64 native envs, gamma 0 for the
-# greedy-reachable optimum, normalised observations and rewards) with A2C's short rollouts.
-# Tried on seed 0 (docs/agents.md, "Other algorithms"): gamma 0 scores 0.9832 (gamma 0.2:
-# 0.9738); ReLU units, which help PPO, make A2C settle at H = 35 cm everywhere (0.8988).
+# `python train.py --algo a2c`. The PPO recipe's env side (64 native envs, normalised
+# observations and rewards) with A2C's short rollouts, gamma 0 (the optimum is reachable
+# greedily). Over the benchmark matrix's five seeds (docs/agents.md, "Other algorithms"):
+# gamma 0 scored 0.9670 / 0.9800 / 0.8702 on the default / random-soil / wide task,
+# gamma 0.2 0.9632 / 0.9591 / 0.8676; A2C varies across seeds more than either (a seed
+# that settles at H = 35 cm everywhere scores 0.8988). ReLU units, which help PPO, settle
+# there on seed 0 already.
 SlopeTraction-v0: &slope_traction
   n_envs: 64
   n_timesteps: !!float 6e5

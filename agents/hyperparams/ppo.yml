@@ -29,11 +29,24 @@ SlopeTraction-v0: &slope_traction
   ent_coef: 0.0
   policy_kwargs: "dict(activation_fn=nn.ReLU, log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-SlopeTractionWide-v0:
+# The wide and the random-soil task: the recipe before (Tanh units, 64-step rollouts in
+# 1024-sample minibatches, 20 epochs, gamma 0.2), which scores better on both (measured in
+# docs/agents.md, "The default recipe on ten seeds"). Wide: its optimum sits on the safety
+# box's edge (e = 1/6) and a step a hair outside costs 0.1 (588 N); the ReLU recipe above
+# learns to hover on the edge and its deterministic policy drifts 1e-5 over it and stays
+# there (seed 0: cost 190 per 200-step episode, normalised score -0.76, with gamma 0 or
+# 0.2); this one keeps inside (seed 0: cost 0, 0.9612). Random soil: gain over the
+# paper's rule 0.870 with this recipe (3 seeds), 0.78 with the one above (5 seeds).
+SlopeTractionWide-v0: &tanh_recipe
   <<: *slope_traction
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 20
+  gamma: 0.2
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 SlopeTractionRandomSoil-v0:
-  <<: *slope_traction
+  <<: *tanh_recipe
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
 # reward (agents/hyperparams/ppo_lagrangian.yml prices it)

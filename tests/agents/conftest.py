@@ -5,19 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-PENDULUM_YAML = """\
-Pendulum-v1:
-  n_envs: 4
-  n_timesteps: 2048
-  policy: 'MlpPolicy'
-  normalize: true
-  n_steps: 256
-  batch_size: 256
-  n_epochs: 2
-  learning_rate: lin_1e-3
-  policy_kwargs: "dict(net_arch=[32, 32])"
-"""
+from agent_helpers import PENDULUM_YAML, pendulum_config
 
 
 @pytest.fixture(scope="session")
@@ -25,16 +13,6 @@ def pendulum_yaml(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("hp") / "ppo.yml"
     path.write_text(PENDULUM_YAML)
     return path
-
-
-def pendulum_config(output: Path, hyperparams: Path, **kw):
-    from agents.training import TrainConfig
-
-    defaults = dict(env_id="Pendulum-v1", output_dir=output, hyperparams_file=hyperparams,
-                    eval_freq=1024, n_eval_episodes=2, checkpoint_freq=1024,
-                    progress_bar=False, tensorboard=False)
-    defaults.update(kw)
-    return TrainConfig(**defaults)
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ import zipfile
 
 import gymnasium as gym
 import pytest
-from conftest import pendulum_config
+from agent_helpers import pendulum_config
 
 from agents.loading import ModelLoadError, load_trained_agent
 from agents.training import train

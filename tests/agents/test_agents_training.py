@@ -6,7 +6,7 @@ import shutil
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import pendulum_config
+from agent_helpers import pendulum_config
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.loading import load_trained_agent

@@ -107,7 +107,9 @@ def test_a_folder_refuses_another_matrix(tmp_path):
     check_matrix(_tiny(), tmp_path)  # the same matrix: a resume
     with pytest.raises(ValueError, match="another matrix"):
         check_matrix(_tiny(seeds=[0, 1]), tmp_path)
+    (tmp_path / "sweeps.json").write_text('[{"started": "then", "finished": true}]')
     check_matrix(_tiny(seeds=[0, 1]), tmp_path, overwrite=True)
+    assert not (tmp_path / "sweeps.json").exists()  # the old matrix's sweeps are gone
 
 
 def test_a_finished_trial_is_read_back_not_rerun(tmp_path):

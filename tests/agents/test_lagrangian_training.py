@@ -8,7 +8,7 @@ import json
 import pytest
 import torch
 import yaml
-from conftest import pendulum_config
+from agent_helpers import pendulum_config, policy_parameters
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -20,7 +20,6 @@ from agents.lagrangian import (
     make_lagrangian_training_env,
     training_cost_limit,
 )
-from agents.loading import find_run_config, load_model, read_run_config
 from agents.training import latest_checkpoint, train
 
 ENV = "SlopeTractionStable-v0"
@@ -74,13 +73,6 @@ def tiny_yaml(tmp_path_factory):
 @pytest.fixture(scope="module")
 def lagrangian_run(tmp_path_factory, tiny_yaml):
     return train(_config(tmp_path_factory.mktemp("runs"), tiny_yaml, tensorboard=True))
-
-
-def _parameters(run_dir) -> dict[str, torch.Tensor]:
-    path = run_dir / "model.zip"
-    model = load_model(path, read_run_config(find_run_config(path)))
-    assert type(model).__name__ == "PPO"  # a plain PPO policy
-    return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
 
 
 def test_the_registry_maps_ppo_lagrangian_to_ppo_and_keeps_its_lagrangian_key():
@@ -172,7 +164,7 @@ def test_resume_of_ppo_lagrangian_is_bit_exact(tmp_path, tiny_yaml, lagrangian_r
     assert not (resumed / "model.zip").exists()
     cfg.resume = True
     train(cfg)
-    a, b = _parameters(lagrangian_run), _parameters(resumed)
+    a, b = policy_parameters(lagrangian_run, "PPO"), policy_parameters(resumed, "PPO")
     for key in a:
         assert torch.equal(a[key], b[key]), key
     evals = [json.loads((r / "evaluations.json").read_text()) for r in (lagrangian_run, resumed)]

@@ -7,11 +7,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from conftest import pendulum_config
+from agent_helpers import max_difference, pendulum_config, policy_parameters
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.hyperparams import HyperparamsError, algorithm_class
-from agents.loading import find_run_config, load_model, load_trained_agent, read_run_config
+from agents.loading import load_trained_agent
 from agents.training import latest_checkpoint, train
 
 YAML = {
@@ -51,12 +51,6 @@ class StopAt(BaseCallback):
         return self.num_timesteps < self.at
 
 
-def _params(run_dir):
-    path = run_dir / "model.zip"
-    model = load_model(path, read_run_config(find_run_config(path)))
-    return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
-
-
 @pytest.mark.parametrize("algo", sorted(YAML))
 def test_algorithm_trains_loads_under_its_label_and_resumes_exactly(tmp_path, algo):
     pytest.importorskip("sb3_contrib") if algo in ("tqc", "recurrent_ppo") else None
@@ -77,8 +71,8 @@ def test_algorithm_trains_loads_under_its_label_and_resumes_exactly(tmp_path, al
     assert latest_checkpoint(resumed)["timesteps"] < 300
     cfg.resume = True
     train(cfg)
-    a, b = _params(straight), _params(resumed)
-    worst = max(float((a[k] - b[k]).abs().max()) for k in a)
+    a, b = policy_parameters(straight), policy_parameters(resumed)
+    worst = max_difference(a, b)
     assert worst == 0.0, f"{algo}: max |dw| = {worst}"
     for key in a:
         assert torch.equal(a[key], b[key])

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
-from conftest import pendulum_config
+from agent_helpers import pendulum_config
 
 import agents.training
 from agents.loading import ModelLoadError, load_trained_agent

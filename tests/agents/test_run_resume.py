@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import pendulum_config
+from agent_helpers import max_difference, pendulum_config, policy_parameters
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.loading import find_run_config, load_model, read_run_config
 from agents.training import latest_checkpoint, train
 
 
@@ -25,17 +24,6 @@ class StopAt(BaseCallback):
         return self.num_timesteps < self.at
 
 
-def _parameters(run_dir) -> dict[str, torch.Tensor]:
-    path = run_dir / "model.zip"
-    model = load_model(path, read_run_config(find_run_config(path)))
-    return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
-
-
-def _max_difference(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> float:
-    assert a.keys() == b.keys()
-    return max(float((a[k] - b[k]).abs().max()) for k in a)
-
-
 @pytest.mark.parametrize("stop_at", [1500, 2100])
 def test_resume_is_bit_exact(tmp_path, pendulum_yaml, stop_at):
     straight = train(pendulum_config(tmp_path / "a", pendulum_yaml, total_timesteps=4096))
@@ -45,8 +33,8 @@ def test_resume_is_bit_exact(tmp_path, pendulum_yaml, stop_at):
     assert not (resumed / "model.zip").exists()
     cfg.resume = True
     train(cfg)
-    a, b = _parameters(straight), _parameters(resumed)
-    assert _max_difference(a, b) == 0.0
+    a, b = policy_parameters(straight), policy_parameters(resumed)
+    assert max_difference(a, b) == 0.0
     for key in a:
         assert torch.equal(a[key], b[key]), key
     # the held-out evaluations agree too, and so do the normalisation statistics
@@ -85,4 +73,4 @@ def test_resume_is_bit_exact_on_the_native_vector_env(tmp_path):
     assert latest_checkpoint(resumed)["timesteps"] == 1024
     cfg.resume = True
     train(cfg)
-    assert _max_difference(_parameters(straight), _parameters(resumed)) == 0.0
+    assert max_difference(policy_parameters(straight), policy_parameters(resumed)) == 0.0

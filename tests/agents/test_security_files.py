@@ -19,7 +19,7 @@ import cloudpickle
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import pendulum_config
+from agent_helpers import pendulum_config
 
 from agents.loading import ModelLoadError, load_trained_agent
 from agents.training import train

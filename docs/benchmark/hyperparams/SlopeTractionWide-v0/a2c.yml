@@ -4,7 +4,7 @@ SlopeTractionWide-v0:
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True)
   n_steps: 8
-  gamma: 0.2
+  gamma: 0.0
   gae_lambda: 0.8
   learning_rate: lin_1e-3
   ent_coef: 0.0
