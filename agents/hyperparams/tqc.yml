@@ -1,7 +1,8 @@
 # TQC (sb3-contrib: pip install -e ".[contrib]") in RL Baselines3 Zoo format. `python train.py --algo tqc`. SAC at its defaults does
 # ~83 env steps/s here (one gradient step per env step); 16 native envs with 2 gradient
 # steps per 16 transitions trade sample efficiency for wall time. gamma 0.2 as for PPO.
-# Measured score and wall time: docs/agents.md ("Other algorithms").
+# Measured on seed 0 (docs/agents.md, "Other algorithms"): normalised score 0.9960, gain
+# over the paper's rule 0.922, in 262 s of CPU (5 x PPO's); not tuned further.
 SlopeTraction-v0: &slope_traction
   n_envs: 16
   n_timesteps: !!float 1.5e5
