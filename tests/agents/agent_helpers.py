@@ -3,7 +3,12 @@ module of its own so that it never clashes with another folder's ``conftest``)."
 
 from __future__ import annotations
 
+import os
+import signal
+import time
 from pathlib import Path
+
+from stable_baselines3.common.callbacks import BaseCallback
 
 PENDULUM_YAML = """\
 Pendulum-v1:
@@ -46,3 +51,40 @@ def max_difference(a: dict, b: dict) -> float:
     """max |a − b| over every parameter tensor (the key sets must match)."""
     assert a.keys() == b.keys()
     return max(float((a[k] - b[k]).abs().max()) for k in a)
+
+
+class StopAt(BaseCallback):
+    """Stops learning once ``at`` steps are done: a stand-in for a kill or an interruption."""
+
+    def __init__(self, at: int):
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        return self.num_timesteps < self.at
+
+
+def session_pids(sid: int) -> list[int]:
+    """Every live process of session ``sid`` (a ``start_new_session=True`` child's pid)."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if os.getsid(int(entry.name)) == sid:
+                    pids.append(int(entry.name))
+            except (ProcessLookupError, PermissionError):
+                pass
+    return pids
+
+
+def kill_session(sid: int, grace_s: float = 30.0) -> None:
+    """Wait up to ``grace_s`` for session ``sid`` to end by itself (Ray's workers exit when
+    their raylet dies), then SIGKILL whatever of it is left."""
+    deadline = time.monotonic() + grace_s
+    while session_pids(sid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    for pid in session_pids(sid):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass

@@ -6,22 +6,11 @@ import shutil
 import gymnasium as gym
 import numpy as np
 import pytest
-from agent_helpers import pendulum_config
+from agent_helpers import StopAt, pendulum_config
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.loading import load_trained_agent
 from agents.training import RunExistsError, latest_checkpoint, train
-
-
-class StopAt(BaseCallback):
-    """Stops learning once ``at`` steps are done: a stand-in for an interruption."""
-
-    def __init__(self, at: int):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self) -> bool:
-        return self.num_timesteps < self.at
 
 
 def test_run_folder_contents(pendulum_run):

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from agent_helpers import kill_session
 
 from agents.benchmark import (
     ALGORITHMS,
@@ -137,32 +138,13 @@ def test_a_finished_trial_is_read_back_not_rerun(tmp_path):
 
 
 # ---------------------------------------------------------------------------- on Ray
-def _session_pids(sid: int) -> list[int]:
-    pids = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if os.getsid(int(entry.name)) == sid:
-                    pids.append(int(entry.name))
-            except (ProcessLookupError, PermissionError):
-                pass
-    return pids
-
-
 def _kill_session(proc: subprocess.Popen) -> None:
     """SIGKILL the sweep's process group (the driver, Ray's head processes); Ray's workers,
     in groups of their own in the same session, exit when their raylet dies. Anything of
     that session still alive after 30 s is killed by its pid."""
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
-    deadline = time.monotonic() + 30
-    while _session_pids(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.5)
-    for pid in _session_pids(proc.pid):
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+    kill_session(proc.pid)
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,7 @@ import json
 import pytest
 import torch
 import yaml
-from agent_helpers import pendulum_config, policy_parameters
-from stable_baselines3.common.callbacks import BaseCallback
+from agent_helpers import StopAt, pendulum_config, policy_parameters
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.hyperparams import HyperparamsError, load_hyperparams, parse_hyperparams
@@ -44,16 +43,6 @@ TRAIN_KWARGS = {"initial_mechanism": "random", "max_episode_steps": 20,
                 "slip_mode": "log_steps", "slip_range": [0.035, 0.55],
                 "front_load_fraction": 0.45}
 
-
-class StopAt(BaseCallback):
-    """Stops learning once ``at`` steps are done: a stand-in for a kill."""
-
-    def __init__(self, at: int):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self) -> bool:
-        return self.num_timesteps < self.at
 
 
 def _config(out, hp, **kw):

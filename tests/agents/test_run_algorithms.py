@@ -7,8 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from agent_helpers import max_difference, pendulum_config, policy_parameters
-from stable_baselines3.common.callbacks import BaseCallback
+from agent_helpers import StopAt, max_difference, pendulum_config, policy_parameters
 
 from agents.hyperparams import HyperparamsError, algorithm_class
 from agents.loading import load_trained_agent
@@ -41,14 +40,6 @@ def _yaml(tmp_path, algo: str, steps: int):
                     f"'{POLICY.get(algo, 'MlpPolicy')}'\n  {YAML[algo]}\n")
     return path
 
-
-class StopAt(BaseCallback):
-    def __init__(self, at: int):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self) -> bool:
-        return self.num_timesteps < self.at
 
 
 @pytest.mark.parametrize("algo", sorted(YAML))

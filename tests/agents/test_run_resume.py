@@ -7,21 +7,9 @@ import json
 import numpy as np
 import pytest
 import torch
-from agent_helpers import max_difference, pendulum_config, policy_parameters
-from stable_baselines3.common.callbacks import BaseCallback
+from agent_helpers import StopAt, max_difference, pendulum_config, policy_parameters
 
 from agents.training import latest_checkpoint, train
-
-
-class StopAt(BaseCallback):
-    """Stops learning once ``at`` steps are done: a stand-in for a kill."""
-
-    def __init__(self, at: int):
-        super().__init__()
-        self.at = at
-
-    def _on_step(self) -> bool:
-        return self.num_timesteps < self.at
 
 
 @pytest.mark.parametrize("stop_at", [1500, 2100])

@@ -11,15 +11,14 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
+from agent_helpers import kill_session, session_pids
 
 pytest.importorskip("ray", reason="ray is not installed: pip install -e '.[bench]'")
 
@@ -31,18 +30,6 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def _session_pids(sid: int) -> list[int]:
-    pids = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if os.getsid(int(entry.name)) == sid:
-                    pids.append(int(entry.name))
-            except (ProcessLookupError, PermissionError):
-                pass
-    return pids
 
 
 @pytest.fixture
@@ -64,14 +51,8 @@ def ray_cluster():
         assert proc.returncode == 0, out
         yield {"address": f"127.0.0.1:{port}", "sid": sid}
     finally:
-        for pid in _session_pids(sid):
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        deadline = time.monotonic() + 30
-        while _session_pids(sid) and time.monotonic() < deadline:
-            time.sleep(0.2)
+        kill_session(sid, grace_s=0)
+        kill_session(sid)  # and wait until the killed processes are gone
         shutil.rmtree(temp, ignore_errors=True)
 
 
@@ -93,4 +74,4 @@ def test_the_sweep_runs_on_a_running_cluster_with_address(ray_cluster, tmp_path)
     assert {r["agent"] for r in results["tasks"]["SlopeTraction-v0"]} >= {"oracle", "ppo"}
     assert (out / "leaderboard.md").is_file()
     # the cluster outlives the sweep (the driver disconnected; it did not own it)
-    assert _session_pids(ray_cluster["sid"])
+    assert session_pids(ray_cluster["sid"])
