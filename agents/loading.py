@@ -189,6 +189,10 @@ def load_model(path: str | Path, config: RunConfig, env: Any = None, device: str
     finally:
         if env is None:
             probe.close()
+    # SB3 builds the model on the zip's own plain-JSON "env" entry when no env is given, and
+    # gymnasium.make("pkg.mod:Env") imports pkg.mod: the env comes from the caller (or the
+    # run's validated config.yml id, above), never from the file.
+    custom["env"] = None
     try:
         return algo_cls.load(path, env=env, device=device, custom_objects=custom)
     except Exception as exc:  # shape mismatches, a foreign state dict, ...

@@ -269,3 +269,31 @@ def test_a_pickle_in_policy_pth_is_refused_by_the_tensor_only_reader(run_copy, t
     with pytest.raises(ModelLoadError, match="could not be loaded"):
         load_trained_agent(path)
     assert not marker.exists()
+
+
+@pytest.mark.parametrize("named", ["planted", "this"])
+def test_a_module_named_by_the_zip_env_entry_is_never_imported(run_copy, tmp_path, monkeypatch,
+                                                              obs, pendulum_run, named):
+    """SB3 builds the model on the zip's plain-JSON ``"env"`` when the caller gives none, and
+    ``gymnasium.make("pkg.mod:Env")`` imports ``pkg.mod``: a module shipped beside the run,
+    or any installed one (``this`` prints the Zen). The loader never lets it."""
+    import sys
+
+    marker = tmp_path / "marker"
+    (tmp_path / "planted.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, named, raising=False)
+    model_zip = run_copy / "model.zip"
+    with zipfile.ZipFile(model_zip) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    data = json.loads(members["data"])
+    data["env"] = f"{named}:Pendulum-v1"
+    members["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(model_zip, "w") as z:
+        for name, blob in members.items():
+            z.writestr(name, blob)
+    agent = load_trained_agent(model_zip)  # env=None: the API default
+    assert named not in sys.modules and not marker.exists()
+    assert agent.model.get_env() is None
+    genuine = load_trained_agent(pendulum_run / "model.zip")
+    np.testing.assert_array_equal(agent.predict(obs)[0], genuine.predict(obs)[0])
