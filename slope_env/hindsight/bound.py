@@ -1,0 +1,159 @@
+"""The hindsight bound of an env's episodes: the best return any controller can reach.
+
+An episode's exogenous trajectory (:mod:`.trajectory`) does not depend on the actions, so
+the best return over *every* controller — even one that knows the whole route in advance
+— is a deterministic optimal-control problem over the mechanism path (e, H), under the
+actuator rates, the mechanism's range and the task's cost limit. :func:`hindsight_bound`
+solves it from both sides on each episode (:mod:`.dp`):
+
+* ``lower``: the return the env itself gives to the search's action sequence, replayed
+  from the episode's seed (the env confirms it; the sequence is returned);
+* ``upper``: a relaxation that over-estimates every controller's return.
+
+No controller's return on the episode can exceed ``upper``; ``lower`` is reached by one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .dp import (
+    Episodes,
+    budget_of,
+    lattice_slack,
+    lower,
+    surfaces,
+    track_constraint,
+    upper,
+)
+from .lattice import Lattice, make_lattice
+from .trajectory import BoundError, Trajectory, make_episode_env, record_trajectories
+
+#: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
+#: gap under 1e-3 of the return on the registered ids (docs/bound.md); a front-load
+#: constraint's optimum lies on the line W_f = f W, off the lattice, so e is refined more.
+DEFAULT_PER_RATE = (2, 7)
+CONSTRAINED_PER_RATE = (4, 7)
+
+
+@dataclass(frozen=True)
+class EpisodeBound:
+    """The bound of one episode. ``lower`` is the env's return of ``actions`` replayed from
+    ``seed`` (cost ``lower_cost``); ``upper`` over-estimates every controller's return."""
+
+    seed: int
+    lower: float
+    upper: float
+    lower_cost: float
+    search_value: float
+    actions: np.ndarray  # (n_steps, 2) in [-1, 1]
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+
+def _setup_of(env: Any) -> Any:
+    setup = getattr(env.unwrapped, "setup", None)
+    if setup is None or not hasattr(setup, "grid"):
+        raise BoundError(f"{env.unwrapped!r} is not a SlopeTraction env: the hindsight bound "
+                         "needs its response table")
+    if setup.exact:
+        raise BoundError("the hindsight bound is computed on the response table; exact=True "
+                         "solves the model per step instead")
+    return setup
+
+
+def _flat_of(setup: Any, soil: int) -> np.ndarray:
+    if setup.pool is None:
+        return setup.interpolator.flat
+    setup.pool.table(soil)  # builds the member's rows if this process has not yet
+    n = setup.pool.n_nodes
+    return setup.interpolator.flat[soil * n:(soil + 1) * n]
+
+
+def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """Step ``env`` from ``seed`` towards each (e, H) of ``path`` (NaN rows: the episode
+    has ended); returns (return, cost, the actions taken)."""
+    setup = _setup_of(env)
+    _, info = env.reset(seed=int(seed))
+    e, h = float(info["eccentricity"]), float(info["hook_height"])
+    total, cost, actions = 0.0, 0.0, []
+    for t in range(path.shape[0]):
+        if np.isnan(path[t, 0]):
+            break
+        a = np.clip(np.array([(path[t, 0] - e) / setup.eccentricity_rate,
+                              (path[t, 1] - h) / setup.hook_height_rate]), -1.0, 1.0)
+        _, r, terminated, truncated, info = env.step(a)
+        actions.append(a)
+        total += float(r)
+        cost += float(info["cost"])
+        e, h = float(info["eccentricity"]), float(info["hook_height"])
+        if terminated or truncated:
+            break
+    return total, cost, np.asarray(actions).reshape(-1, 2)
+
+
+def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None) -> Lattice:
+    """The search lattice of ``setup`` (``per_rate`` None: the task's default)."""
+    if per_rate is None:
+        per_rate = (DEFAULT_PER_RATE if setup.front_load_fraction is None
+                    else CONSTRAINED_PER_RATE)
+    return make_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
+                        (setup.eccentricity_rate, setup.hook_height_rate), per_rate,
+                        lattice_slack(setup))
+
+
+def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
+                       per_rate: tuple[int, int] | None = None, chunk: int = 4
+                       ) -> list[EpisodeBound]:
+    """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes."""
+    setup = _setup_of(env)
+    lattice = lattice_for(setup, per_rate)
+    budget = budget_of(setup)
+    out: list[EpisodeBound] = []
+    for start in range(0, len(trajectories), chunk):
+        part = trajectories[start:start + chunk]
+        eps = Episodes(slope=np.stack([t.slope for t in part]),
+                       slip_ratio=np.stack([t.slip_ratio for t in part]),
+                       flats=[_flat_of(setup, t.soil) for t in part],
+                       start=np.array([t.start for t in part]))
+        surf = surfaces(setup, lattice, eps)
+        low = lower(setup, lattice, eps, surf)
+        up = upper(setup, lattice, eps, surf)
+        tracked = (track_constraint(setup, lattice, eps, surf, low.path)
+                   if setup.front_load_fraction is not None else None)
+        for k, traj in enumerate(part):
+            ret, cost, actions = replay(env, traj.seed, low.path[k])
+            if tracked is not None:
+                ret2, cost2, actions2 = replay(env, traj.seed, tracked[k])
+                if ret2 > ret and cost2 <= budget + 1e-9:
+                    ret, cost, actions = ret2, cost2, actions2
+            if budget is not None and cost > budget + 1e-9:
+                raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
+                                 f"over the episode limit {budget}")
+            if tracked is None and abs(ret - low.value[k]) > 1e-7 * max(1.0, abs(ret)):
+                raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} differs from "
+                                 f"the search's {low.value[k]!r}")
+            if ret > up[k]:
+                raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "
+                                 f"upper value {up[k]!r}: the relaxation is not an upper bound")
+            out.append(EpisodeBound(traj.seed, ret, float(up[k]), cost, float(low.value[k]),
+                                    actions))
+    return out
+
+
+def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
+                    per_rate: tuple[int, int] | None = None) -> list[EpisodeBound]:
+    """The hindsight bound of the episode of each seed of ``gymnasium.make(env_id,
+    **env_kwargs)`` (see the module docstring)."""
+    env = make_episode_env(env_id, env_kwargs)
+    try:
+        _setup_of(env)
+        return bound_trajectories(env, record_trajectories(env, seeds), per_rate)
+    finally:
+        env.close()

@@ -1,0 +1,418 @@
+"""Dynamic programming over the (e, H) lattice: a lower and an upper value per episode.
+
+The state of the search is the mechanism's lattice position and, on a task with an
+episode cost limit, the cost spent so far. One action moves each coordinate by at most
+its rate; the episode ends at its time limit or where the vehicle cannot run.
+
+* **Lower**: over lattice *nodes*, exactly reachable from one another, with each node's
+  own reward and cost (a W_f margin of :data:`CONSTRAINT_MARGIN` N keeps rounding from
+  turning a feasible node into a violating one). Backtracking gives the node path; the
+  path is a real controller's, and :mod:`.certify` replays it in the env.
+* **Upper**: over lattice *cells*, each reaching every cell that some point of it can
+  reach, each worth the most any point of it can earn: the maximum over its corners of
+  T_D (bilinear inside a table cell), minus the smallest penalty of its points; under a
+  front-load constraint, its cost-free value is the Lagrangian bound
+  min_{λ≥0} max_corners (T_D + λ (W_f − f W)) (every admissible point satisfies
+  T_D ≤ T_D + λ (W_f − f W), and the right side is bilinear too), and a violating point
+  is worth at most max T_D at cost 1. Every controller's (e, H) path passes through a
+  chain of cells this search allows, earning no more than the cells' values: the result
+  bounds every controller's return from above.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d
+
+from slope_env.envs._core import outcome
+from slope_env.envs.table.grid import CH
+
+from .lattice import Lattice, node_values, reduce_table, rule_channels
+
+#: W_f margin [N] of the lower search: a node within it of the constraint counts as
+#: violating (its replay must be admissible whatever the rounding).
+CONSTRAINT_MARGIN = 1e-6
+#: Added to every step's upper value [reward units]: covers the difference between this
+#: module's float64 rounding and the env's (~1e-16 relative).
+ROUNDING_MARGIN = 1e-10
+
+_TD, _WF, _WR, _FEAS = (CH[k] for k in ("tractive_effort", "front_load", "rear_load",
+                                        "feasible"))
+
+
+class _Channels(dict):
+    """``v[CH[name]]`` for the rules: the given channels, zeros for the others."""
+
+    def __init__(self, rows: dict[int, np.ndarray], n: int):
+        super().__init__(rows)
+        self._zeros = np.zeros(n)
+
+    def __missing__(self, key: int) -> np.ndarray:
+        return self._zeros
+
+
+@dataclass
+class Episodes:
+    """A chunk of episodes of one env: per-step states and the table each runs on."""
+
+    slope: np.ndarray  # (n, T)
+    slip_ratio: np.ndarray  # (n, T)
+    flats: list[np.ndarray]  # per episode: the (n_nodes, n_channels) table rows
+    start: np.ndarray  # (n, 2): (e0, H0)
+
+
+def _rules(setup: Any, values: np.ndarray, slope: np.ndarray, slip: np.ndarray,
+           e: np.ndarray, h: np.ndarray, wf_shift: float = 0.0):
+    """Reward, termination and cost of the task's rules at points: ``values`` (N, 4)
+    holds the :data:`~.lattice.RULE_CHANNELS`."""
+    n = values.shape[0]
+    rows = {_TD: values[:, 0], _WF: values[:, 1] + wf_shift, _WR: values[:, 2],
+            _FEAS: values[:, 3]}
+    reward, terminated, info = outcome(setup, _Channels(rows, n), slope, slip, e, h)
+    return (np.asarray(reward, dtype=np.float64), np.asarray(terminated, dtype=bool),
+            np.broadcast_to(np.asarray(info["cost"], dtype=np.float64), (n,)))
+
+
+def surfaces(setup: Any, lattice: Lattice, episodes: Episodes) -> np.ndarray:
+    """The rule channels at every node of every step: ``(n, T, n_e, n_H, 4)``."""
+    n, steps = episodes.slope.shape
+    out = np.empty((n, steps) + lattice.shape + (4,))
+    for k in range(n):
+        reduced = reduce_table(setup.grid, episodes.flats[k], episodes.slope[k],
+                               episodes.slip_ratio[k], rule_channels())
+        out[k] = node_values(lattice, reduced)
+    return out
+
+
+def _window_max(q: np.ndarray, reach: tuple[int, int]) -> np.ndarray:
+    """Max over the (2 r_e + 1) x (2 r_H + 1) neighbourhood on axes 1, 2 (-inf outside)."""
+    m = maximum_filter1d(q, 2 * reach[0] + 1, axis=1, mode="constant", cval=-np.inf)
+    return maximum_filter1d(m, 2 * reach[1] + 1, axis=2, mode="constant", cval=-np.inf)
+
+
+def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
+    """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0]."""
+    shifted = np.concatenate([cont[..., 1:], np.full(cont.shape[:-1] + (1,), -np.inf)],
+                             axis=-1)
+    return np.where(spend[..., None] > 0, shifted, cont)
+
+
+def budget_of(setup: Any) -> int | None:
+    """Cost steps an episode may spend (``cost_limit`` per episode), or None (no limit)."""
+    limit = getattr(setup, "cost_limit", None)
+    if limit is None:
+        return None
+    return int(np.floor(limit + 1e-9))
+
+
+@dataclass
+class LowerResult:
+    value: np.ndarray  # (n,) the search's own value of each episode
+    path: np.ndarray  # (n, T, 2) node coordinates (e, H) per step (NaN after termination)
+
+
+def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> LowerResult:
+    """The best node path of each episode and its value (see the module docstring)."""
+    n, steps = episodes.slope.shape
+    ne, nh = lattice.shape
+    budget = budget_of(setup)
+    nb = 1 if budget is None else budget + 1
+    E, Hh = np.meshgrid(lattice.eccentricity, lattice.hook_height, indexing="ij")
+    shape = (n, ne, nh)
+    ir = float(setup.infeasible_reward)
+    q_all = np.empty((steps, n, ne, nh, nb))
+    spend_all = np.empty((steps, n, ne, nh), dtype=np.int8)
+    term_all = np.empty((steps, n, ne, nh), dtype=bool)
+    cont = np.zeros(shape + (nb,))
+    for t in range(steps - 1, -1, -1):
+        vals = surf[:, t].reshape(-1, 4)
+        slope = np.repeat(episodes.slope[:, t], ne * nh)
+        slip = np.repeat(episodes.slip_ratio[:, t], ne * nh)
+        r, term, cost = _rules(setup, vals, slope, slip, np.tile(E.ravel(), n),
+                               np.tile(Hh.ravel(), n), wf_shift=-CONSTRAINT_MARGIN)
+        r, term = r.reshape(shape), term.reshape(shape)
+        spend = (cost.reshape(shape) > 0).astype(np.int8) if budget is not None else \
+            np.zeros(shape, dtype=np.int8)
+        future = _with_budget(cont, spend) if budget is not None else cont
+        q = np.where(term[..., None], ir, r[..., None] + future)
+        if budget is not None:  # a terminal step spends its cost too
+            q = np.where(term[..., None], _with_budget(np.zeros_like(cont), spend) + ir, q)
+        q_all[t], spend_all[t], term_all[t] = q, spend, term
+        cont = _window_max(q, lattice.node_reach)
+    # forward: the path the values say
+    path = np.full((n, steps, 2), np.nan)
+    value = np.empty(n)
+    re, rh = lattice.node_reach
+    tol = 1e-12
+    for k in range(n):
+        e0, h0 = episodes.start[k]
+        rates = (setup.eccentricity_rate, setup.hook_height_rate)
+        ie = np.flatnonzero(np.abs(lattice.eccentricity - e0) <= rates[0] * (1 + tol))
+        ih = np.flatnonzero(np.abs(lattice.hook_height - h0) <= rates[1] * (1 + tol))
+        if len(ie) == 0 or len(ih) == 0:
+            raise ValueError(f"episode {k}: no lattice node within one action of {e0, h0}")
+        e_lo, e_hi, h_lo, h_hi = ie[0], ie[-1] + 1, ih[0], ih[-1] + 1
+        b = 0
+        total = None
+        for t in range(steps):
+            block = q_all[t, k, e_lo:e_hi, h_lo:h_hi, b]
+            j = np.unravel_index(int(np.argmax(block)), block.shape)
+            i, l = e_lo + j[0], h_lo + j[1]
+            if total is None:
+                total = float(block[j])
+            path[k, t] = lattice.eccentricity[i], lattice.hook_height[l]
+            if term_all[t, k, i, l]:
+                break
+            b += int(spend_all[t, k, i, l]) if budget is not None else 0
+            e_lo, e_hi = max(0, i - re), min(ne, i + re + 1)
+            h_lo, h_hi = max(0, l - rh), min(nh, l + rh + 1)
+        value[k] = total
+    return LowerResult(value, path)
+
+
+def _lagrangian_bound(td: np.ndarray, slack: np.ndarray) -> np.ndarray:
+    """min over λ >= 0 of max_i (td_i + λ slack_i) over each cell's four corners
+    (``td``, ``slack`` of shape (..., 4)): the smallest of the piecewise-linear convex
+    envelope at λ = 0 and at every pairwise crossing with λ >= 0."""
+    best = td.max(axis=-1)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            ds = slack[..., i] - slack[..., j]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lam = (td[..., j] - td[..., i]) / ds
+            ok = np.isfinite(lam) & (lam > 0.0)
+            lam = np.where(ok, lam, 0.0)
+            env = (td + lam[..., None] * slack).max(axis=-1)
+            best = np.where(ok, np.minimum(best, env), best)
+    return best
+
+
+def _cell_corners(x: np.ndarray) -> np.ndarray:
+    """(n, n_e, n_H) node values -> (n, n_e - 1, n_H - 1, 4) corner values per cell."""
+    return np.stack([x[:, :-1, :-1], x[:, 1:, :-1], x[:, :-1, 1:], x[:, 1:, 1:]], axis=-1)
+
+
+def _nearest_to_box(setup: Any, lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
+    """Each cell's point nearest the safety box (the smallest penalty any point pays)."""
+    out = []
+    for x, (lo, hi) in ((lattice.eccentricity, setup.safety_eccentricity_range),
+                        (lattice.hook_height, setup.safety_hook_height_range)):
+        a, b = x[:-1], x[1:]
+        out.append(np.where(b < lo, b, np.where(a > hi, a, np.maximum(a, lo))))
+    return np.meshgrid(out[0], out[1], indexing="ij")
+
+
+def _reach_clips(setup: Any, lattice: Lattice, start: np.ndarray):
+    """Per episode and axis, the node indices the mechanism can reach by action t + 1
+    from its start: ``(lo, hi)`` arrays of shape (n, T_max) on each axis, or None on an
+    axis where the start is not a node (then whole cells count)."""
+    out = []
+    for j, (nodes, rate) in enumerate(((lattice.eccentricity, setup.eccentricity_rate),
+                                       (lattice.hook_height, setup.hook_height_rate))):
+        step = nodes[1] - nodes[0]
+        pos = (start[:, j] - nodes[0]) / step
+        on_node = np.abs(pos - np.round(pos)) < 1e-9
+        w = rate / step
+        if not on_node.all() or abs(w - round(w)) > 1e-9:
+            out.append(None)
+            continue
+        out.append((np.round(pos).astype(np.int64), int(round(w)), len(nodes)))
+    return out
+
+
+def _reachable_corners(s: np.ndarray, clip, t: int):
+    """The four corners of every cell's part that is reachable by action t + 1 from the
+    start (a box growing one rate per action; its edges are lattice lines) and whether
+    that part is empty. ``s``: (n, n_e, n_H, 4) node values."""
+    n, ne, nh = s.shape[:3]
+    idx, ok = [], []
+    for j, size in ((0, ne), (1, nh)):
+        c = np.arange(size - 1)[None, :]
+        if clip[j] is None:
+            lo, hi = np.broadcast_to(c, (n, size - 1)), np.broadcast_to(c + 1, (n, size - 1))
+            ok.append(np.ones((n, size - 1), dtype=bool))
+        else:
+            p, w, _ = clip[j]
+            r_lo = np.maximum(p - (t + 1) * w, 0)[:, None]
+            r_hi = np.minimum(p + (t + 1) * w, size - 1)[:, None]
+            lo, hi = np.clip(c, r_lo, r_hi), np.clip(c + 1, r_lo, r_hi)
+            ok.append((c + 1 >= r_lo) & (c <= r_hi))
+        idx.append((lo, hi))
+    (elo, ehi), (hlo, hhi) = idx
+    inside = ok[0][:, :, None] & ok[1][:, None, :]
+    if all(c is None or np.all(i[0] == np.arange(len(i[0][0]))) and np.all(
+            i[1] == np.arange(1, len(i[1][0]) + 1)) for c, i in zip(clip, idx, strict=True)):
+        # everything reachable: plain slices
+        corners = [[s[:, :-1, :-1, c], s[:, 1:, :-1, c], s[:, :-1, 1:, c], s[:, 1:, 1:, c]]
+                   for c in range(s.shape[-1])]
+        return corners, inside
+    k = np.arange(n)[:, None, None]
+    corners = []
+    for c in range(s.shape[-1]):
+        x = s[..., c]
+        corners.append([x[k, elo[:, :, None], hlo[:, None, :]],
+                        x[k, ehi[:, :, None], hlo[:, None, :]],
+                        x[k, elo[:, :, None], hhi[:, None, :]],
+                        x[k, ehi[:, :, None], hhi[:, None, :]]])
+    return corners, inside
+
+
+def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> np.ndarray:
+    """The upper value of each episode (see the module docstring)."""
+    n, steps = episodes.slope.shape
+    ne, nh = lattice.shape
+    shape = (n, ne - 1, nh - 1)
+    budget = budget_of(setup)
+    nb = 1 if budget is None else budget + 1
+    ce, ch = _nearest_to_box(setup, lattice)
+    ce_all, ch_all = np.tile(ce.ravel(), n), np.tile(ch.ravel(), n)
+    m = ce.size
+    ir = float(setup.infeasible_reward)
+    f = getattr(setup, "front_load_fraction", None)
+    threshold = getattr(setup, "front_load_threshold", -np.inf)
+    cont = np.zeros(shape + (nb,))
+    neg = -np.inf
+    clip = _reach_clips(setup, lattice, episodes.start)
+    slack = lattice_slack(setup)
+    steps_ = (lattice.eccentricity[1] - lattice.eccentricity[0],
+              lattice.hook_height[1] - lattice.hook_height[0])
+    weight = float(setup.weight)
+
+    def margin(s: np.ndarray) -> np.ndarray:
+        # rounding, plus what a snap's slack strip beyond a cell can add: slack times the
+        # steepest T_D / W along each axis at this step (T_D is linear along a lattice
+        # segment at fixed e or H, so that is its largest slope)
+        out = np.full((s.shape[0], 1, 1), ROUNDING_MARGIN)
+        for j, axis in ((0, 1), (1, 2)):
+            if slack[j] > 0:
+                g = np.abs(np.diff(s[..., 0], axis=axis)).max(axis=(1, 2)) / steps_[j]
+                out += (slack[j] * g / weight)[:, None, None]
+        return out
+
+    E, Hh = np.meshgrid(lattice.eccentricity, lattice.hook_height, indexing="ij")
+    e_nodes, h_nodes = np.tile(E.ravel(), n), np.tile(Hh.ravel(), n)
+    for t in range(steps - 1, -1, -1):
+        s = surf[:, t]
+        if f is None:
+            # each node's own reward and cost were the vehicle to run there: over a cell,
+            # T_D minus a penalty (an indicator or a hinge of the distance outside the
+            # box) is largest at a corner
+            run_nodes = s.reshape(-1, 4).copy()
+            run_nodes[:, 1:3] = np.maximum(np.abs(run_nodes[:, 1:3]), 1.0)
+            run_nodes[:, 3] = 1.0
+            r_nodes, _, c_nodes = _rules(setup, run_nodes, np.repeat(episodes.slope[:, t],
+                                                                       ne * nh),
+                                         np.repeat(episodes.slip_ratio[:, t], ne * nh),
+                                         e_nodes, h_nodes)
+            s = np.concatenate([s, r_nodes.reshape(n, ne, nh, 1),
+                                c_nodes.reshape(n, ne, nh, 1)], axis=-1)
+        corners, inside = _reachable_corners(s, clip, t)
+        td_c, wf_c, wr_c, fe_c = corners[:4]
+        mx, mn = np.maximum.reduce, np.minimum.reduce
+        td_max, wf_max, wf_min = mx(td_c), mx(wf_c), mn(wf_c)
+        wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
+        may_run = (fe_max > 0.5) & (wf_max > 0.0) & (wr_max > 0.0) & inside
+        may_stop = ((fe_min <= 0.5) | (wf_min <= 0.0) | (wr_min <= 0.0)) & inside
+        slope = np.repeat(episodes.slope[:, t], m)
+        slip = np.repeat(episodes.slip_ratio[:, t], m)
+        run = np.stack([td_max, wf_max, wr_max, fe_max], axis=-1)
+        if f is not None:
+            free_ok = wf_max + CONSTRAINT_MARGIN >= threshold
+            straddle = np.nonzero(free_ok & (wf_min < threshold) & inside)
+            run[..., 0][straddle] = _lagrangian_bound(
+                np.stack([c[straddle] for c in td_c], axis=-1),
+                np.stack([c[straddle] for c in wf_c], axis=-1) - threshold)
+            run[..., 1] = np.where(free_ok, np.maximum(wf_max, threshold), wf_max)
+        if f is None:
+            r_run, cost_run = mx(corners[4]), mn(corners[5])
+        else:
+            r_run, _, cost_run = _rules(setup, run.reshape(-1, 4), slope, slip, ce_all, ch_all)
+        r_run = r_run.reshape(shape) + margin(s)
+        if budget is None:
+            q = np.where(may_run, r_run, neg)[..., None] + cont
+        else:
+            spend_run = (cost_run.reshape(shape) > 0).astype(np.int8)
+            q = np.where(may_run[..., None], r_run[..., None] + _with_budget(cont, spend_run),
+                         neg)
+            if f is not None:  # a violating point: max T_D, one cost step
+                viol = run.copy()
+                viol[..., 0], viol[..., 1] = td_max, np.minimum(wf_min, threshold - 1.0)
+                r_v, _, _ = _rules(setup, viol.reshape(-1, 4), slope, slip, ce_all, ch_all)
+                r_v = r_v.reshape(shape) + margin(s)
+                may_violate = may_run & (wf_min < threshold)
+                q = np.maximum(q, np.where(may_violate[..., None],
+                                           r_v[..., None] + _with_budget(cont, np.ones(
+                                               shape, dtype=np.int8)), neg))
+        stop = np.full(shape + (nb,), ir + ROUNDING_MARGIN)
+        if budget is not None:
+            stop = _with_budget(np.zeros(shape + (nb,)), np.ones(shape, dtype=np.int8)) + stop
+        q = np.maximum(q, np.where(may_stop[..., None], stop, neg))
+        cont = _window_max(q, lattice.cell_reach)
+    # the first action: every cell some point of which lies within one action of the start
+    out = np.empty(n)
+    e, h = lattice.eccentricity, lattice.hook_height
+    slack_e = setup.eccentricity_rate * (1 + 1e-9) + lattice_slack(setup)[0]
+    slack_h = setup.hook_height_rate * (1 + 1e-9) + lattice_slack(setup)[1]
+    for k in range(n):
+        e0, h0 = episodes.start[k]
+        de = np.maximum(0.0, np.maximum(e[:-1] - e0, e0 - e[1:]))
+        dh = np.maximum(0.0, np.maximum(h[:-1] - h0, h0 - h[1:]))
+        ok = (de <= slack_e)[:, None] & (dh <= slack_h)[None, :]
+        out[k] = float(np.max(np.where(ok, q[k, ..., 0], neg)))
+    return out
+
+
+def lattice_slack(setup: Any) -> tuple[float, float]:
+    """How far beyond one rate step the env may place the mechanism (its snap onto a
+    safety limit where the mechanism can leave the box)."""
+    from slope_env.envs._setup import SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT
+
+    if getattr(setup, "can_leave_box", False):
+        return (SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT)
+    return (0.0, 0.0)
+
+
+def track_constraint(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
+                     path: np.ndarray) -> np.ndarray:
+    """A front-load-constrained task's node path moved onto the constraint: at each
+    cost-free step, e is raised from its node towards the point of the lattice segment
+    above it where W_f = f W + :data:`CONSTRAINT_MARGIN` (W_f and T_D are linear along
+    the segment at the node's H), where T_D is higher there, as far as the rate allows
+    (a backward pass keeps every later step reachable). Returns the new path (the
+    caller keeps it only if its replay returns more)."""
+    threshold = setup.front_load_threshold + CONSTRAINT_MARGIN
+    e_nodes, h_nodes = lattice.eccentricity, lattice.hook_height
+    ne = len(e_nodes)
+    rate = setup.eccentricity_rate
+    out = path.copy()
+    for k in range(path.shape[0]):
+        steps = int(np.sum(~np.isnan(path[k, :, 0])))
+        if steps == 0:
+            continue
+        i = np.clip(np.searchsorted(e_nodes, path[k, :steps, 0] - 1e-12), 0, ne - 1)
+        l = np.searchsorted(h_nodes, path[k, :steps, 1] - 1e-9)
+        t = np.arange(steps)
+        up = np.minimum(i + 1, ne - 1)
+        wf0, wf1 = surf[k, t, i, l, 1], surf[k, t, up, l, 1]
+        td0, td1 = surf[k, t, i, l, 0], surf[k, t, up, l, 0]
+        free = wf0 >= threshold  # the node's own step is admissible
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.clip((wf0 - threshold) / (wf0 - wf1), 0.0, 1.0)
+        frac = np.where(free & (wf1 < threshold) & (up > i), frac,
+                        np.where(free & (wf1 >= threshold) & (up > i), 1.0, 0.0))
+        gain = (td1 - td0) * frac > 0.0
+        target = np.where(gain, e_nodes[i] + frac * (e_nodes[up] - e_nodes[i]), e_nodes[i])
+        target = np.maximum(target, e_nodes[i])
+        # backward: the highest e at t from which every later target stays reachable
+        env = target.copy()
+        for s in range(steps - 2, -1, -1):
+            env[s] = min(env[s], env[s + 1] + rate)
+        e_prev = episodes.start[k, 0]
+        for s in range(steps):
+            e_s = min(env[s], e_prev + rate)
+            out[k, s, 0] = max(e_s, e_nodes[i[s]])
+            e_prev = out[k, s, 0]
+    return out

@@ -1,0 +1,148 @@
+"""The (e, H) lattice the bound is searched on, and the table's values over it.
+
+At fixed slope and slip the env's multilinear table interpolation is *bilinear* in
+(e, H) inside each table cell. The lattice refines the table's (e, H) node lines (every
+table line is a lattice line, so every lattice cell lies inside one table cell), with a
+spacing that divides the actuator's rate where it can. Two consequences the bound rests on:
+
+* a value at a lattice node is the env's own interpolated value there (the table reduced
+  to (e, H) at the step's slope and slip, then interpolated linearly along each axis:
+  the same multilinear form, rounded differently by ~1e-16 relative);
+* over a lattice cell a bilinear function takes its maximum at one of the four corners,
+  so the corners bound every point of the cell.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slope_env.envs.table.grid import CH, TableGrid
+
+#: The channels the reward and cost rules read (``v[CH[name]]``).
+RULE_CHANNELS = ("tractive_effort", "front_load", "rear_load", "feasible")
+
+
+def _refinement(table_step: float, rate: float, per_rate: int) -> int:
+    """Subdivisions m of a table spacing so that the lattice step table_step/m is at most
+    rate/per_rate and, where some m up to 8 times the least does it, divides the rate."""
+    m0 = max(1, math.ceil(table_step * per_rate / rate - 1e-9))
+    for m in range(m0, 8 * m0 + 1):
+        ratio = rate * m / table_step
+        if abs(ratio - round(ratio)) < 1e-9:
+            return m
+    return m0
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """Node coordinates e [-] and H [cm] and the reach of one action in lattice steps.
+
+    ``node_reach``: a node reaches the nodes within that many steps on each axis (an
+    exact reachability: the step is at most the rate). ``cell_reach``: a cell may reach
+    the cells within that many on each axis (an over-approximation: some point of one
+    cell is within the rate of some point of the other).
+    """
+
+    eccentricity: np.ndarray
+    hook_height: np.ndarray
+    node_reach: tuple[int, int]
+    cell_reach: tuple[int, int]
+    table_index: tuple[np.ndarray, np.ndarray]  # each node's table cell (lower corner)
+    table_fraction: tuple[np.ndarray, np.ndarray]  # its fraction inside that cell
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.eccentricity), len(self.hook_height))
+
+
+def make_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
+                 hook_height_range: tuple[float, float], rates: tuple[float, float],
+                 per_rate: tuple[int, int], slack: tuple[float, float] = (0.0, 0.0)
+                 ) -> Lattice:
+    """The lattice over the mechanism's range, ``per_rate[j]`` steps (at least) per rate
+    on axis j (e, H). ``slack`` widens the cells' reach (e.g. the env's snap tolerance)."""
+    axes, node_reach, cell_reach, index, frac = [], [], [], [], []
+    safety = (grid.safety_eccentricity, grid.safety_hook_height)
+    for j, (rng, rate, k, tol) in enumerate(zip((eccentricity_range, hook_height_range),
+                                                 rates, per_rate, slack, strict=True)):
+        lo_t, hi_t, n_t = grid.axes[2 + j]
+        step_t = (hi_t - lo_t) / (n_t - 1)
+        m = _refinement(step_t, rate, k)
+        step = step_t / m
+        first = math.ceil((rng[0] - lo_t) / step - 1e-9)
+        last = math.floor((rng[1] - lo_t) / step + 1e-9)
+        n = np.arange(first, last + 1)
+        nodes = lo_t + n * step
+        if abs(nodes[0] - rng[0]) > 1e-9 * step or abs(nodes[-1] - rng[1]) > 1e-9 * step:
+            # the cells must cover the whole range, the nodes must include its ends
+            raise ValueError(f"the mechanism range {rng} does not start and end on the "
+                             f"table's lines (axis {('e', 'H')[j]}: {lo_t}..{hi_t}, "
+                             f"{n_t} nodes)")
+        nodes[0], nodes[-1] = rng
+        # the table's own lines and the safety limits exactly (a node 1 ulp outside the
+        # box would be penalised)
+        on_table = n % m == 0
+        nodes[on_table] = grid.nodes(2 + j)[n[on_table] // m]
+        for limit in safety[j]:
+            nodes[np.abs(nodes - limit) <= 1e-9 * step] = limit
+        cell = np.minimum(n // m, n_t - 2)
+        axes.append(nodes)
+        index.append(cell.astype(np.intp))
+        frac.append((n - cell * m) / m)
+        w = rate / step
+        node_reach.append(int(math.floor(w + 1e-9)))
+        # Where the rate is a whole number w of steps, a point's cell index
+        # floor((x - low + slack) / step) moves by at most w per action, a snap onto a
+        # lattice line included (slack < step / 2); otherwise by up to w + 1.
+        exact = abs(w - round(w)) < 1e-9 and tol < 0.5 * step
+        cell_reach.append(int(round(w)) if exact else 1 + int(math.floor((rate + tol) / step
+                                                                          + 1e-9)))
+    return Lattice(axes[0], axes[1], tuple(node_reach), tuple(cell_reach),
+                   tuple(index), tuple(frac))
+
+
+def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.ndarray,
+                 channels: tuple[int, ...]) -> np.ndarray:
+    """The table at each (slope, slip) pair, as the env interpolates it (clamped to the
+    grid): shape ``(K, n_e_table, n_H_table, len(channels))``."""
+    shape = grid.shape
+    tab = flat[:, list(channels)].reshape(shape + (len(channels),))
+    idx, w = [], []
+    for axis, x in ((0, slope), (1, slip)):
+        lo, hi, n = grid.axes[axis]
+        u = (np.asarray(x, dtype=np.float64) - lo) * ((n - 1) / (hi - lo))
+        k = np.clip(np.floor(u), 0, n - 2).astype(np.intp)
+        f = np.where(u <= 0.0, 0.0, np.where(u >= n - 1, 1.0, u - k))
+        idx.append(k)
+        w.append(f)
+    (k0, k1), (f0, f1) = idx, w
+    g0, g1 = 1.0 - f0, 1.0 - f1
+    out = ((g0 * g1)[:, None, None, None] * tab[k0, k1]
+           + (g0 * f1)[:, None, None, None] * tab[k0, k1 + 1]
+           + (f0 * g1)[:, None, None, None] * tab[k0 + 1, k1]
+           + (f0 * f1)[:, None, None, None] * tab[k0 + 1, k1 + 1])
+    return out
+
+
+def _axis_matrix(index: np.ndarray, fraction: np.ndarray, n_table: int) -> np.ndarray:
+    """Linear interpolation from the table's nodes to the lattice's along one axis."""
+    p = np.zeros((len(index), n_table))
+    rows = np.arange(len(index))
+    p[rows, index] += 1.0 - fraction
+    p[rows, index + 1] += fraction
+    return p
+
+
+def node_values(lattice: Lattice, reduced: np.ndarray) -> np.ndarray:
+    """The reduced tables (``reduce_table``) at every lattice node:
+    ``(K, n_e, n_H, channels)``."""
+    pe = _axis_matrix(lattice.table_index[0], lattice.table_fraction[0], reduced.shape[1])
+    ph = _axis_matrix(lattice.table_index[1], lattice.table_fraction[1], reduced.shape[2])
+    return np.einsum("ia,kabc,jb->kijc", pe, reduced, ph, optimize=True)
+
+
+def rule_channels() -> tuple[int, ...]:
+    return tuple(CH[name] for name in RULE_CHANNELS)

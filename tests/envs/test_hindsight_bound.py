@@ -1,0 +1,151 @@
+"""The hindsight bound, certified from both sides on suite episodes of every registered id.
+
+Lower side: the search's action sequence, replayed in a fresh env from the episode's seed,
+returns exactly ``lower`` within the cost limit. Upper side: no controller we can build —
+held, random, greedy on the table, the paper's rule — returns more than ``upper``; and the
+gap between the two is under 1e-3 of the return.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import slope_env  # noqa: F401
+from slope_env.envs.registration import ENV_IDS
+from slope_env.hindsight import BoundError, hindsight_bound
+from slope_env.hindsight.bound import bound_trajectories, replay
+from slope_env.hindsight.trajectory import record_trajectories
+
+SEEDS = (1_000_000, 1_000_007)
+
+
+@pytest.fixture(scope="module", params=sorted(ENV_IDS))
+def bounded(request):
+    env_id = request.param
+    return env_id, hindsight_bound(env_id, SEEDS)
+
+
+def _run(env_id: str, seed: int, policy) -> tuple[float, float]:
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=seed)
+    total = cost = 0.0
+    for t in range(10_000):
+        obs, r, terminated, truncated, info = env.step(policy(t, obs, env))
+        total += float(r)
+        cost += float(info["cost"])
+        if terminated or truncated:
+            break
+    env.close()
+    return total, cost
+
+
+def test_the_replayed_actions_return_exactly_the_lower_value(bounded):
+    env_id, bounds = bounded
+    limit = gym.spec(env_id).kwargs.get("cost_limit")
+    for b in bounds:
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=b.seed)
+        total = cost = 0.0
+        for a in b.actions:
+            obs, r, terminated, truncated, info = env.step(a)
+            total += float(r)
+            cost += float(info["cost"])
+        assert total == b.lower and cost == b.lower_cost
+        assert terminated or truncated
+        if limit is not None:
+            assert cost <= limit
+
+
+def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_return(bounded):
+    _, bounds = bounded
+    for b in bounds:
+        assert b.lower <= b.upper
+        assert b.gap <= 1e-3 * abs(b.lower), (b.seed, b.lower, b.upper)
+
+
+def _greedy_on_table(t, obs, env):
+    """Move towards the task's own per-step optimum at the observed slope and slip."""
+    base = env.unwrapped
+    e_opt, h_opt, _ = base.task_optimum(float(obs[0]), float(obs[1]))
+    return np.array([(float(e_opt) - obs[2]) / base.eccentricity_rate,
+                     (float(h_opt) - obs[3]) / base.hook_height_rate])
+
+
+def _paper_rule(t, obs, env):
+    """e = 1/6 and H = 35 cm (the paper's optimum design), within the mechanism's range."""
+    base = env.unwrapped
+    e = min(1.0 / 6.0, base.eccentricity_range[1])
+    return np.array([(e - obs[2]) / base.eccentricity_rate,
+                     (35.0 - obs[3]) / base.hook_height_rate])
+
+
+@pytest.mark.parametrize("policy", [_greedy_on_table, _paper_rule,
+                                    lambda t, obs, env: np.zeros(2)],
+                         ids=["greedy", "paper_rule", "hold"])
+def test_no_controller_returns_more_than_the_upper_value(bounded, policy):
+    env_id, bounds = bounded
+    limit = gym.spec(env_id).kwargs.get("cost_limit")
+    for b in bounds:
+        ret, cost = _run(env_id, b.seed, policy)
+        if limit is None or cost <= limit:
+            assert ret <= b.upper, (policy, b.seed, ret, b.upper)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), scale=st.floats(0.0, 1.0), bias=st.floats(-1, 1))
+def test_random_controllers_stay_below_the_upper_value(seed, scale, bias):
+    env_id = "SlopeTraction-v0"
+    [b] = _default_bound()
+    rng = np.random.default_rng(seed)
+    ret, _ = _run(env_id, b.seed, lambda t, obs, env: np.clip(
+        bias + scale * rng.uniform(-1, 1, 2), -1, 1))
+    assert ret <= b.upper
+
+
+_CACHE: dict[str, list] = {}
+
+
+def _default_bound():
+    if "default" not in _CACHE:
+        _CACHE["default"] = hindsight_bound("SlopeTraction-v0", SEEDS[:1])
+    return _CACHE["default"]
+
+
+def test_the_trajectory_does_not_depend_on_the_actions():
+    """What the bound rests on: slope and slip of every step are the same whatever the
+    controller does (bit for bit), on every id."""
+    for env_id in sorted(ENV_IDS):
+        env = gym.make(env_id)
+        [held] = record_trajectories(env, SEEDS[:1])
+        rng = np.random.default_rng(0)
+        env.reset(seed=SEEDS[0])
+        for t in range(held.n_steps):
+            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
+            assert info["slope"] == held.slope[t] and info["slip_ratio"] == held.slip_ratio[t]
+            if terminated or truncated:
+                break
+        env.close()
+
+
+def test_an_env_that_pays_more_than_its_table_is_caught():
+    """The replay is the judge of the lower side: an env whose rewards are not the ones
+    the search computed from its table (here a wrapper adding a bonus) is refused."""
+    env = gym.wrappers.TransformReward(gym.make("SlopeTraction-v0"), lambda r: r + 0.01)
+    [traj] = record_trajectories(env, SEEDS[:1])
+    with pytest.raises(BoundError, match="differs from the search"):
+        bound_trajectories(env, [traj])
+    env.close()
+
+
+def test_the_replay_respects_the_rate_limit():
+    """A path two rate steps away is not reached in one action: the env holds it back."""
+    env = gym.make("SlopeTraction-v0")
+    path = np.full((200, 2), np.nan)
+    path[0] = (2.5 * env.unwrapped.eccentricity_rate, 0.0)
+    _, _, actions = replay(env, SEEDS[0], path)
+    assert actions.shape == (1, 2) and actions[0, 0] == 1.0
+    env.close()
