@@ -77,15 +77,17 @@ def _flat_of(setup: Any, soil: int) -> np.ndarray:
 
 
 def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndarray]:
-    """Step ``env`` from ``seed`` towards each (e, H) of ``path`` (NaN rows: the episode
-    has ended); returns (return, cost, the actions taken)."""
+    """Step ``env`` from ``seed`` towards each (e, H) of ``path`` until the episode ends
+    (NaN rows: the search's episode has ended; raises :class:`BoundError` if the env's
+    has not); returns (return, cost, the actions taken)."""
     setup = _setup_of(env)
     _, info = env.reset(seed=int(seed))
     e, h = float(info["eccentricity"]), float(info["hook_height"])
     total, cost, actions = 0.0, 0.0, []
     for t in range(path.shape[0]):
         if np.isnan(path[t, 0]):
-            break
+            raise BoundError(f"seed {seed}: the path ends at step {t} but the episode goes "
+                             "on (the env did not terminate where the search did)")
         a = np.clip(np.array([(path[t, 0] - e) / setup.eccentricity_rate,
                               (path[t, 1] - h) / setup.hook_height_rate]), -1.0, 1.0)
         _, r, terminated, truncated, info = env.step(a)
@@ -130,7 +132,10 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])
             if tracked is not None:
-                ret2, cost2, actions2 = replay(env, traj.seed, tracked[k])
+                try:
+                    ret2, cost2, actions2 = replay(env, traj.seed, tracked[k])
+                except BoundError:  # the moved path ended differently: keep the node path
+                    ret2, cost2, actions2 = -np.inf, 0.0, actions
                 if ret2 > ret and cost2 <= budget + 1e-9:
                     ret, cost, actions = ret2, cost2, actions2
             if budget is not None and cost > budget + 1e-9:

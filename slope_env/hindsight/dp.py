@@ -100,6 +100,18 @@ def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
     return np.where(spend[..., None] > 0, shifted, cont)
 
 
+#: Within these of the rules' thresholds (``feasible`` 0.5, W_f and W_r 0 N) a value may
+#: round to either side in the env.
+FEASIBLE_TOLERANCE = 1e-9
+LOAD_TOLERANCE = 1e-6
+
+
+def ambiguous(vals: np.ndarray) -> np.ndarray:
+    """Points (rows of the rule channels) whose feasibility the env might judge either way."""
+    return ((np.abs(vals[:, 3] - 0.5) <= FEASIBLE_TOLERANCE)
+            | (np.abs(vals[:, 1]) <= LOAD_TOLERANCE) | (np.abs(vals[:, 2]) <= LOAD_TOLERANCE))
+
+
 def budget_of(setup: Any) -> int | None:
     """Cost steps an episode may spend (``cost_limit`` per episode), or None (no limit)."""
     limit = getattr(setup, "cost_limit", None)
@@ -140,6 +152,9 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         q = np.where(term[..., None], ir, r[..., None] + future)
         if budget is not None:  # a terminal step spends its cost too
             q = np.where(term[..., None], _with_budget(np.zeros_like(cont), spend) + ir, q)
+        # a node on the knife edge of the vehicle's feasibility may round either way in the
+        # env: the lower path never goes there
+        q[ambiguous(vals).reshape(shape)] = -np.inf
         q_all[t], spend_all[t], term_all[t] = q, spend, term
         cont = _window_max(q, lattice.node_reach)
     # forward: the path the values say
@@ -314,8 +329,9 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         mx, mn = np.maximum.reduce, np.minimum.reduce
         td_max, wf_max, wf_min = mx(td_c), mx(wf_c), mn(wf_c)
         wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
-        may_run = (fe_max > 0.5) & (wf_max > 0.0) & (wr_max > 0.0) & inside
-        may_stop = ((fe_min <= 0.5) | (wf_min <= 0.0) | (wr_min <= 0.0)) & inside
+        ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
+        may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
+        may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
         slope = np.repeat(episodes.slope[:, t], m)
         slip = np.repeat(episodes.slip_ratio[:, t], m)
         run = np.stack([td_max, wf_max, wr_max, fe_max], axis=-1)
@@ -406,6 +422,8 @@ def track_constraint(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.
         gain = (td1 - td0) * frac > 0.0
         target = np.where(gain, e_nodes[i] + frac * (e_nodes[up] - e_nodes[i]), e_nodes[i])
         target = np.maximum(target, e_nodes[i])
+        if steps < path.shape[1]:  # the path ends the episode there: keep its last node
+            target[-1] = e_nodes[i[-1]]
         # backward: the highest e at t from which every later target stays reachable
         env = target.copy()
         for s in range(steps - 2, -1, -1):

@@ -60,11 +60,14 @@ def test_the_replayed_actions_return_exactly_the_lower_value(bounded):
             assert cost <= limit
 
 
-def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_return(bounded):
-    _, bounds = bounded
+def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_score_scale(bounded):
+    """The gap against the normalised score's own scale, lower − (the held mechanism's
+    return): a score against this bound is uncertain by less than 1e-3."""
+    env_id, bounds = bounded
     for b in bounds:
+        held, _ = _run(env_id, b.seed, lambda t, obs, env: np.zeros(2))
         assert b.lower <= b.upper
-        assert b.gap <= 1e-3 * abs(b.lower), (b.seed, b.lower, b.upper)
+        assert b.gap <= 1e-3 * (b.lower - held), (b.seed, b.lower, b.upper, held)
 
 
 def _greedy_on_table(t, obs, env):
@@ -146,6 +149,9 @@ def test_the_replay_respects_the_rate_limit():
     env = gym.make("SlopeTraction-v0")
     path = np.full((200, 2), np.nan)
     path[0] = (2.5 * env.unwrapped.eccentricity_rate, 0.0)
+    with pytest.raises(BoundError, match="the episode goes on"):
+        replay(env, SEEDS[0], path)
+    path[1:] = (2.5 * env.unwrapped.eccentricity_rate, 0.0)
     _, _, actions = replay(env, SEEDS[0], path)
-    assert actions.shape == (1, 2) and actions[0, 0] == 1.0
+    assert actions.shape == (200, 2) and actions[0, 0] == 1.0 and actions[1, 0] == 1.0
     env.close()

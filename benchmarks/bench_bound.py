@@ -1,0 +1,94 @@
+"""The hindsight bound of the benchmark suite: its cost and its tightness, per id.
+
+For each registered id, over the suite's episodes (seeds 1 000 000 + k, as
+``evaluate.py`` scores them), measured in one run:
+
+* CPU seconds to bound them (record the trajectories, search, replay), and the ratio to
+  the CPU seconds of running the same episodes once with a held mechanism in the env
+  (the reference: the cost of scoring one controller; target: the 100-episode suite's
+  bound in <= 60 s on a 2-core machine of this kind);
+* the suite totals of ``lower`` (the replayed return) and ``upper``, their gap relative
+  to the total, the largest per-episode gap relative to the episode's return, and the
+  largest per-episode gap relative to the episode's score scale ``lower - R_held`` (the
+  uncertainty of a normalised score; target: <= 1e-3).
+
+Usage::
+
+    python benchmarks/bench_bound.py                 # 100 episodes per id (minutes)
+    python benchmarks/bench_bound.py --episodes 10 --ids SlopeTraction-v0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import slope_env  # noqa: F401  (registers the ids)
+from slope_env.envs.registration import ENV_IDS
+from slope_env.hindsight import hindsight_bound
+
+SUITE_SEED_BASE = 1_000_000
+
+
+def _hold(env_id: str, seeds) -> tuple[float, np.ndarray]:
+    """CPU seconds and per-episode returns of the held (untuned) mechanism."""
+    start = time.process_time()
+    env = gym.make(env_id)
+    returns = []
+    for seed in seeds:
+        env.reset(seed=int(seed))
+        done, total = False, 0.0
+        while not done:
+            _, r, terminated, truncated, _ = env.step(np.zeros(2))
+            total += float(r)
+            done = terminated or truncated
+        returns.append(total)
+    env.close()
+    return time.process_time() - start, np.array(returns)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--ids", nargs="*", default=sorted(ENV_IDS))
+    parser.add_argument("--json", help="also write the results to this file")
+    args = parser.parse_args(argv)
+    seeds = [SUITE_SEED_BASE + k for k in range(args.episodes)]
+    rows = []
+    for env_id in args.ids:
+        hindsight_bound(env_id, seeds[:1])  # tables built and cached outside the timing
+        ref, untuned = _hold(env_id, seeds)
+        start = time.process_time()
+        bounds = hindsight_bound(env_id, seeds)
+        cpu = time.process_time() - start
+        lo = np.array([b.lower for b in bounds])
+        up = np.array([b.upper for b in bounds])
+        rel = (up - lo) / np.maximum(np.abs(lo), 1e-12)
+        # against the score's own scale: the normalised score (R - R_held) / (R_bound -
+        # R_held) is uncertain by this much
+        scale = (up - lo) / (lo - untuned)
+        row = {"id": env_id, "episodes": len(seeds), "bound_cpu_s": round(cpu, 2),
+               "hold_cpu_s": round(ref, 3), "ratio": round(cpu / ref, 1),
+               "lower": float(lo.sum()), "upper": float(up.sum()),
+               "gap": float((up - lo).sum()), "relative_gap_total": float(
+                   (up - lo).sum() / abs(lo.sum())),
+               "relative_gap_max_episode": float(rel.max()),
+               "score_gap_max_episode": float(scale.max())}
+        rows.append(row)
+        print(f"{env_id:28s} bound {cpu:7.1f} s CPU = {cpu / ref:6.1f} x one held run "
+              f"({ref:.2f} s) | lower {lo.sum():10.4f} upper {up.sum():10.4f} gap "
+              f"{(up - lo).sum():.5f} (total {row['relative_gap_total']:.2e}, worst episode "
+              f"{row['relative_gap_max_episode']:.2e}; of the score scale, worst "
+              f"{row['score_gap_max_episode']:.2e})", flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
