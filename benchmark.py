@@ -6,10 +6,10 @@
     python benchmark.py --address ray://head:10001  # on a running Ray cluster
     python benchmark.py --quick                     # after a kill: only unfinished trials run
 
-One trial = train (agents.training.train) then score on the benchmark suite; one more per task
-runs the baselines. Finished trials are kept in <output>/trials/ and never rerun. Writes
+One trial = train (agents.training.trainer.train) then score on the benchmark suite; one more
+per task runs the baselines. Finished trials are kept in <output>/trials/ and never rerun. Writes
 <output>/results.json, leaderboard.md, aggregates.png, performance_profiles.png and
-probability_of_improvement.png. Logic: agents/benchmark.py.
+probability_of_improvement.png. Logic: agents/sweep/.
 """
 
 from __future__ import annotations
@@ -19,21 +19,16 @@ import sys
 import time
 from pathlib import Path
 
-from agents.benchmark import (
-    ALGORITHMS,
-    DEFAULT_ALGORITHMS,
-    Matrix,
-    registered_tasks,
-    run_sweep,
-    write_results,
-)
+from agents.sweep.leaderboard import write_results
+from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms, registered_tasks
+from agents.sweep.ray_tune import run_sweep
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--quick", action="store_true",
                    help="the quick matrix: 2 seeds, each algorithm's quick budget, 20 episodes")
-    p.add_argument("--algos", nargs="+", default=None, choices=sorted(ALGORITHMS),
+    p.add_argument("--algos", nargs="+", default=None, choices=sorted(matrix_algorithms()),
                    help="algorithms (default: " + " ".join(DEFAULT_ALGORITHMS) + "; --quick: ppo)")
     p.add_argument("--tasks", nargs="+", default=None,
                    help="env ids (default: every id slope_env registers)")

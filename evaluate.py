@@ -8,7 +8,7 @@ A model is read as data, never unpickled: model.zip with the config.yml and
 vecnormalize.json of its run folder (docs/security.md). Every argument and every model is
 checked before any work; a problem is an error with exit code 2 and nothing is written.
 Writes report.json, report.md, policy_map_*.png and episode_trace.png to
-runs/ppo/<env>/eval/ (or --output) and prints the table. Logic: agents/report.py.
+runs/ppo/<env>/eval/ (or --output) and prints the table. Logic: agents/evaluation/report.py.
 """
 
 from __future__ import annotations
@@ -19,11 +19,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agents.baselines import BASELINES
-from agents.envs import DEFAULT_ENV_ID, make_env, parse_env_kwargs
-from agents.hyperparams import ALGORITHMS, DEFAULT_ALGO
-from agents.loading import MODEL_FILE, ModelLoadError
-from agents.report import (
+from agents.config.algorithms import ALGORITHMS, DEFAULT_ALGO
+from agents.controllers.baselines import BASELINES
+from agents.environments import DEFAULT_ENV_ID, make_env, parse_env_kwargs
+from agents.evaluation.report import (
     Benchmark,
     acceptance_line,
     acceptance_text,
@@ -32,6 +31,7 @@ from agents.report import (
     run_benchmark,
     write_report,
 )
+from agents.runs.files import MODEL_FILE, ModelLoadError
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

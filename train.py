@@ -1,5 +1,5 @@
 """Train an SB3 agent on a SlopeTraction env (defaults: PPO, SlopeTraction-v0,
-agents/hyperparams/ppo.yml).
+agents/config/zoo/ppo.yml).
 
     python train.py                                  # the default run, < 5 min on 2 CPU cores
     python train.py --seed 0 1 2                     # three seeds, for IQM aggregation
@@ -10,7 +10,8 @@ agents/hyperparams/ppo.yml).
 
 Writes runs/<algo>/<env>/seed_<s>/{model.zip, vecnormalize.json, config.yml,
 evaluations.json, learning_curve.png, checkpoints/, tb/}; a run folder is locked while it
-is written. The flags are the fields of agents.training.TrainConfig; the logic lives there.
+is written. The flags are the fields of agents.training.config.TrainConfig; the logic lives
+in agents.training.trainer.
 """
 
 from __future__ import annotations
@@ -20,18 +21,12 @@ import dataclasses
 import sys
 import time
 
-from agents.envs import parse_env_kwargs
-from agents.hyperparams import HyperparamsError
-from agents.loading import ModelLoadError
-from agents.training import (
-    RunExistsError,
-    RunFinished,
-    RunLockedError,
-    TrainConfig,
-    config_argument_parser,
-    load_history,
-    train,
-)
+from agents.config.expressions import HyperparamsError
+from agents.environments import parse_env_kwargs
+from agents.runs.files import ModelLoadError, load_history
+from agents.runs.lock import RunLockedError
+from agents.training.config import TrainConfig, config_argument_parser
+from agents.training.trainer import RunExistsError, RunFinished, train
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -68,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"seed {seed}: {run_dir} ({time.perf_counter() - start:.0f} s, "
               f"{last.get('timesteps', 0)} steps, held-out score {score:.4f})")
     if len(histories) > 1:
-        from agents.plots import plot_learning_curves
+        from agents.evaluation.plots import plot_learning_curves
         from slope_env.atomic import atomic_write
 
         path = args.output_dir / args.algo / args.env_id / "learning_curves.png"

@@ -16,10 +16,10 @@ dataset goes to ``$MINARI_DATASETS_PATH`` (Minari's default ``~/.minari/datasets
 ``--datasets-path`` sets it) and reads back with ``minari.load_dataset(dataset_id)``.
 
 Seeds: ``DATASET_SEED_BASE + k`` by default (3 000 000 + k), apart from the training,
-held-out and benchmark-suite seeds of :mod:`agents.envs`, so that an offline learner
+held-out and benchmark-suite seeds of :mod:`agents.environments`, so that an offline learner
 trained on a dataset is not scored on the episodes it was trained on.
 
-Trained agents are loaded by :func:`agents.loading.load_trained_agent` (nothing
+Trained agents are loaded by :func:`agents.runs.loading.load_trained_agent` (nothing
 unpickled); a recurrent policy's state is carried across steps and restarted at each
 episode. Needs the ``datasets`` extra (``pip install -e '.[datasets]'``): Minari 0.5's
 ``DataCollector`` assembles episodes with jax's tree utilities (``minari[create]``) and
@@ -39,8 +39,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.baselines import BASELINES, make_baseline
-from agents.envs import DEFAULT_ENV_ID, parse_env_kwargs, register_envs
+from agents.controllers.baselines import BASELINES, make_baseline
+from agents.environments import DEFAULT_ENV_ID, parse_env_kwargs, register_envs
 
 DATASET_SEED_BASE = 3_000_000
 DEFAULT_DATA_FORMAT = "hdf5"
@@ -79,7 +79,7 @@ def collect_dataset(
     """Roll ``agent`` out for ``episodes`` seeded episodes and write them as a Minari dataset.
 
     ``agent`` has ``predict(obs, state=None, episode_start=None, deterministic=True)``
-    (a baseline, a :class:`~agents.loading.TrainedAgent`, an SB3 model); ``env`` the env
+    (a baseline, a :class:`~agents.runs.loading.TrainedAgent`, an SB3 model); ``env`` the env
     it was built for (the oracle reads that env's table, which the random-soil task
     changes per episode), made from ``env_id`` and ``env_kwargs`` when None, and closed
     at the end. Returns the ``minari.MinariDataset``. Raises :class:`DatasetError` if
@@ -192,7 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         register_envs()
         env = gym.make(args.env, **env_kwargs)
         if args.model is not None:
-            from agents.loading import ModelLoadError, load_trained_agent
+            from agents.runs.files import ModelLoadError
+            from agents.runs.loading import load_trained_agent
 
             try:
                 agent = load_trained_agent(args.model, env,

@@ -25,7 +25,7 @@ Pendulum-v1:
 
 
 def pendulum_config(output: Path, hyperparams: Path, **kw):
-    from agents.training import TrainConfig
+    from agents.training.config import TrainConfig
 
     defaults = dict(env_id="Pendulum-v1", output_dir=output, hyperparams_file=hyperparams,
                     eval_freq=1024, n_eval_episodes=2, checkpoint_freq=1024,
@@ -37,8 +37,8 @@ def pendulum_config(output: Path, hyperparams: Path, **kw):
 def policy_parameters(run_dir: Path, algo_class: str | None = None) -> dict:
     """The policy's parameters of ``run_dir/model.zip``, loaded as data with the run's
     config.yml (``algo_class``: the class name the loader must have rebuilt)."""
-    from agents.loading import load_model
-    from agents.run_files import find_run_config, read_run_config
+    from agents.runs.loading import load_model
+    from agents.runs.run_config import find_run_config, read_run_config
 
     path = Path(run_dir) / "model.zip"
     model = load_model(path, read_run_config(find_run_config(path)))

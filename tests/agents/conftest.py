@@ -18,7 +18,7 @@ def pendulum_yaml(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def pendulum_run(tmp_path_factory, pendulum_yaml) -> Path:
     """A completed 2048-step run; tests must not modify it (copy it first)."""
-    from agents.training import train
+    from agents.training.trainer import train
 
     out = tmp_path_factory.mktemp("runs")
     return train(pendulum_config(out, pendulum_yaml))

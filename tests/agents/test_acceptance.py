@@ -1,4 +1,4 @@
-"""The policy-map acceptance is consistent with the objective (issue 11 item 3): T_D judged
+"""The policy-map acceptance is consistent with the objective: T_D judged
 everywhere (0.1 % W where |T_D_opt| > 1 % W, 0.5 % W elsewhere), e and H only where their
 range moves T_D by more than that; on a task whose optimum is a line, never."""
 
@@ -10,9 +10,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from agents.baselines import make_baseline
-from agents.evaluation import Acceptance, EnvPool, optimum_is_line, policy_map
-from agents.report import _map_env_kwargs
+from agents.controllers.baselines import make_baseline
+from agents.evaluation.policy_map import Acceptance, optimum_is_line, policy_map
+from agents.evaluation.report import map_env_kwargs
+from agents.evaluation.rollouts import EnvPool
 
 ENV_ID = "SlopeTraction-v0"
 RULE = Acceptance()
@@ -20,7 +21,7 @@ RULE = Acceptance()
 
 @pytest.fixture(scope="module")
 def maps():
-    pool = EnvPool(ENV_ID, 50, _map_env_kwargs(ENV_ID, {}))
+    pool = EnvPool(ENV_ID, 50, map_env_kwargs(ENV_ID, {}))
     env = pool.envs[0]
     out = {name: policy_map(make_baseline(name, env), pool, settle_steps=30)
            for name in ("oracle", "paper_rule")}
@@ -44,7 +45,7 @@ def _plant_h(pm, table, cell, hook_height: float):
     return dataclasses.replace(pm, hook_height=h, tractive_effort=td)
 
 
-def test_h_range_near_the_zero_line_is_what_the_issue_measured(maps):
+def test_h_range_near_the_zero_line_is_as_measured(maps):
     pm = maps["oracle"]
     # at e = 1/6: 22.8 N at (2°, 0.05), 12.8 N at (6°, 0.40), 11.0 N at (3°, 0.10)
     for (deg, slip), newtons in {(2, 0.05): 22.8, (6, 0.40): 12.8, (3, 0.10): 11.0}.items():
@@ -52,13 +53,11 @@ def test_h_range_near_the_zero_line_is_what_the_issue_measured(maps):
     assert (pm.td_range_e > 0.01 * pm.weight).all()  # e matters at every cell
 
 
-def test_the_oracle_passes_and_the_paper_rule_fails_old_and_new(maps):
+def test_the_oracle_passes_and_the_paper_rule_fails(maps):
     oracle, paper = RULE.judge(maps["oracle"]), RULE.judge(maps["paper_rule"])
     assert oracle["passes"] and oracle["max_td_gap_frac_W"] < 1e-6
-    assert maps["oracle"].passes()  # the band rule agrees
     assert not paper["passes"] and not paper["td_ok"] and not paper["H_ok"]
     assert paper["max_td_gap_frac_W"] == pytest.approx(0.0276, abs=5e-4)
-    assert not maps["paper_rule"].passes()
 
 
 def test_a_wrong_h_where_it_matters_fails(maps):

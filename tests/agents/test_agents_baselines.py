@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.baselines import (
+from agents.controllers.baselines import (
     PAPER_ECCENTRICITY,
     PAPER_HOOK_HEIGHT,
     OracleAgent,
@@ -12,9 +12,11 @@ from agents.baselines import (
     RandomAgent,
     make_baseline,
 )
-from agents.envs import make_env
-from agents.evaluation import EnvPool, evaluate_on_suite, policy_map, suite_seeds
-from agents.report import Benchmark, run_benchmark
+from agents.environments import make_env
+from agents.evaluation.policy_map import policy_map
+from agents.evaluation.report import Benchmark, run_benchmark
+from agents.evaluation.rollouts import EnvPool
+from agents.evaluation.suite import evaluate_on_suite, suite_seeds
 from slope_env.model.optima import optimum_at_slip
 
 ENV_ID = "SlopeTraction-v0"
@@ -155,7 +157,7 @@ def _obs_on_terrain(env, beta, slip, e, h):
 
 
 def test_every_baseline_is_known_by_name(stable_env):
-    from agents.baselines import BASELINES
+    from agents.controllers.baselines import BASELINES
 
     assert {"oracle", "paper_rule", "untuned", "front_load_tracker", "random"} <= set(BASELINES)
     for name in BASELINES:
@@ -164,7 +166,7 @@ def test_every_baseline_is_known_by_name(stable_env):
 
 
 def test_stable_oracle_targets_the_constrained_optimum_with_its_front_load_margin(stable_env):
-    from agents.baselines import ORACLE_FRONT_LOAD_MARGIN
+    from agents.controllers.baselines import ORACLE_FRONT_LOAD_MARGIN
 
     u = stable_env.unwrapped
     beta = np.array([0.0, 0.05, 0.12, 0.17])
@@ -183,7 +185,7 @@ def test_stable_oracle_targets_the_constrained_optimum_with_its_front_load_margi
 
 
 def test_front_load_tracker_is_statics_on_the_measured_slope(stable_env):
-    from agents.baselines import TRACKER_FRONT_LOAD_MARGIN, FrontLoadTrackerAgent
+    from agents.controllers.baselines import TRACKER_FRONT_LOAD_MARGIN, FrontLoadTrackerAgent
 
     agent = FrontLoadTrackerAgent(stable_env)
     m = np.array([0.0, 0.1, 0.2])
@@ -207,8 +209,8 @@ def test_training_env_for_ppo_lagrangian_on_stable():
     """What train.py's PPO-Lagrangian needs from agents.envs: the cost in the per-copy info,
     the Lagrangian wrapper before VecNormalize, and the limit scaled to the 20-step
     training episodes."""
-    from agents.envs import make_training_env, training_env_kwargs
-    from agents.lagrangian import LagrangianRewardWrapper, find_lagrangian_wrapper
+    from agents.environments import make_training_env, training_env_kwargs
+    from agents.training.lagrangian import LagrangianRewardWrapper, find_lagrangian_wrapper
 
     kwargs = training_env_kwargs(STABLE)
     assert kwargs["max_episode_steps"] == 20

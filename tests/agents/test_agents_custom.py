@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.custom import FunctionAgent
-from agents.report import Benchmark, run_benchmark
+from agents.controllers.custom import FunctionAgent
+from agents.evaluation.report import Benchmark, run_benchmark
 
 
 def hold_paper_design(obs):

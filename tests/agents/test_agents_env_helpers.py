@@ -8,7 +8,7 @@ import gymnasium as gym
 import pytest
 
 import slope_env  # noqa: F401
-from agents.envs import slope_range, vehicle_weight
+from agents.environments import slope_range, vehicle_weight
 from slope_env.model import PAPER_VEHICLE, TractionModel
 
 

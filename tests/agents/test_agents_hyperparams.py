@@ -2,20 +2,20 @@ from pathlib import Path
 
 import pytest
 
-from agents.hyperparams import (
-    DEFAULT_HYPERPARAMS_FILE,
-    HyperparamsError,
-    load_hyperparams,
-    parse_hyperparams,
-)
+from agents.config.algorithms import default_hyperparams_file
+from agents.config.expressions import HyperparamsError
+from agents.config.hyperparams import load_hyperparams, parse_hyperparams
+from agents.sweep.matrix import registered_tasks
 
 
 def test_default_file_has_every_slope_env_id():
-    for env_id in ("SlopeTraction-v0", "SlopeTractionWide-v0", "SlopeTractionRandomSoil-v0"):
+    tasks = registered_tasks()  # every id slope_env registers
+    assert len(tasks) >= 4
+    for env_id in tasks:
         hp = load_hyperparams(env_id)
         assert hp.n_envs >= 1 and hp.n_timesteps >= 1
         assert hp.policy == "MlpPolicy"
-    assert DEFAULT_HYPERPARAMS_FILE.is_file()
+    assert default_hyperparams_file().is_file()
 
 
 def test_zoo_conventions_are_understood():
@@ -56,7 +56,7 @@ def test_missing_file_and_env_id(tmp_path: Path):
 
 @pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3", "tqc", "recurrent_ppo"])
 def test_every_algorithm_has_an_entry_for_every_slope_env_id(algo):
-    from agents.hyperparams import default_hyperparams_file
+    from agents.config.algorithms import default_hyperparams_file
 
     if algo in ("tqc", "recurrent_ppo"):
         pytest.importorskip("sb3_contrib")
@@ -70,7 +70,7 @@ def test_zoo_action_noise():
     import gymnasium as gym
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from agents.hyperparams import algorithm_kwargs
+    from agents.config.hyperparams import algorithm_kwargs
 
     hp = parse_hyperparams("X-v0", {"noise_type": "normal", "noise_std": 0.3}, algo="td3")
     noise = algorithm_kwargs(hp, gym.spaces.Box(-1, 1, (2,)))["action_noise"]

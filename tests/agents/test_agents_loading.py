@@ -8,8 +8,9 @@ import gymnasium as gym
 import pytest
 from agent_helpers import pendulum_config
 
-from agents.loading import ModelLoadError, load_trained_agent
-from agents.training import train
+from agents.runs.files import ModelLoadError
+from agents.runs.loading import load_trained_agent
+from agents.training.trainer import train
 
 
 def _digest(folder):
@@ -95,7 +96,7 @@ def test_models_with_the_same_run_folder_name_are_never_merged(pendulum_run, tmp
     """Two runs named seed_0 (two sweeps, two variants): each keeps a row of its own."""
     import shutil
 
-    from agents.report import load_models
+    from agents.evaluation.report import load_models
 
     copies = []
     for variant in ("a", "b", "c"):

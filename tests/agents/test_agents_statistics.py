@@ -5,9 +5,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from agents.evaluation import (
+from agents.evaluation.statistics import (
     aggregate_metrics,
-    aggregate_runs,
     bootstrap_ci,
     iqm,
     normalized_score,
@@ -141,7 +140,7 @@ def test_seeded_bootstraps_leave_numpy_global_state_alone(scores):
 
 
 def test_aggregate_metrics_are_rliables(scores):
-    agg = aggregate_runs(scores)
+    agg = aggregate_metrics(scores)
     assert agg["n_runs"] == 8 and agg["n_tasks"] == 10
     assert agg["iqm"] == pytest.approx(stats.trim_mean(scores, 0.25, axis=None))
     assert agg["mean"] == pytest.approx(scores.mean())
@@ -182,7 +181,7 @@ def test_normalized_score_from_totals():
 def test_pairwise_improvement_equals_rliables_mann_whitney():
     from rliable import metrics
 
-    from agents.evaluation import pairwise_improvement
+    from agents.evaluation.statistics import pairwise_improvement
 
     rng = np.random.default_rng(3)
     for shape_x, shape_y in [((5, 4), (3, 4)), ((1, 6), (7, 6)), ((4, 3), (4, 3))]:
@@ -196,7 +195,7 @@ def test_pairwise_improvement_equals_rliables_mann_whitney():
 def test_performance_profiles_equal_rliables_score_distributions(scores):
     from rliable import library
 
-    from agents.evaluation import performance_profiles
+    from agents.evaluation.statistics import performance_profiles
 
     taus = np.linspace(0.5, 1.05, 12)
     prof, cis = performance_profiles({"a": scores}, taus, n_resamples=200)

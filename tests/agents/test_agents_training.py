@@ -9,8 +9,9 @@ import pytest
 from agent_helpers import StopAt, pendulum_config
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.loading import load_trained_agent
-from agents.training import RunExistsError, latest_checkpoint, train
+from agents.runs.loading import load_trained_agent
+from agents.training.checkpoints import latest_checkpoint
+from agents.training.trainer import RunExistsError, train
 
 
 def test_run_folder_contents(pendulum_run):
@@ -82,7 +83,7 @@ def test_training_distribution_is_the_default_and_recorded(tmp_path, env_kwargs)
     """No env keywords: the env id's training distribution; {}: the env as registered."""
     import yaml
 
-    from agents.envs import TRAINING_ENV_KWARGS, make_training_env
+    from agents.environments import TRAINING_ENV_KWARGS, make_training_env
 
     hp = tmp_path / "ppo.yml"
     hp.write_text(SLOPE_YAML)
@@ -183,7 +184,8 @@ def test_progress_bar_is_sb3s_starting_at_a_resumed_count(tmp_path, pendulum_yam
     the last held-out score as postfix."""
     from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
 
-    import agents.training as training
+    import agents.training.trainer as trainer
+    from agents.training.callbacks import RunProgressBar
 
     cfg = pendulum_config(tmp_path, pendulum_yaml, total_timesteps=3072)
     train(cfg, callbacks=[StopAt(1500)])  # interrupted; the last checkpoint is at 1024
@@ -193,7 +195,7 @@ def test_progress_bar_is_sb3s_starting_at_a_resumed_count(tmp_path, pendulum_yam
         """Runs after the bar: reads its count and postfix at each rollout start."""
 
         def _on_rollout_start(self) -> None:
-            bar = next(c for c in self.parent_list if isinstance(c, training.RunProgressBar))
+            bar = next(c for c in self.parent_list if isinstance(c, RunProgressBar))
             seen.setdefault("start", (bar.pbar.n, bar.pbar.total))
             seen["postfix"] = bar.pbar.postfix
             seen["is_sb3s"] = isinstance(bar, ProgressBarCallback)
@@ -206,7 +208,7 @@ def test_progress_bar_is_sb3s_starting_at_a_resumed_count(tmp_path, pendulum_yam
         spy.parent_list = callbacks
         return CallbackList([*callbacks, spy])
 
-    monkeypatch.setattr(training, "CallbackList", with_spy)
+    monkeypatch.setattr(trainer, "CallbackList", with_spy)
     cfg.resume, cfg.progress_bar = True, True
     train(cfg)
     assert seen["is_sb3s"]

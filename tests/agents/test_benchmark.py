@@ -15,21 +15,13 @@ from pathlib import Path
 import pytest
 from agent_helpers import kill_session
 
-from agents.benchmark import (
-    ALGORITHMS,
-    Algorithm,
-    Matrix,
-    check_matrix,
-    gather,
-    ledger_path,
-    pending_trials,
-    read_ledger,
-    registered_tasks,
-    run_trial,
-    train_config,
-)
-from agents.envs import MAX_TRAINING_SEED, SUITE_SEED_BASE, check_training_seed
-from agents.evaluation import suite_seeds
+from agents.config.algorithms import ALGORITHMS
+from agents.environments import MAX_TRAINING_SEED, SUITE_SEED_BASE, check_training_seed
+from agents.evaluation.suite import suite_seeds
+from agents.sweep.leaderboard import gather
+from agents.sweep.ledger import check_matrix, ledger_path, pending_trials, read_ledger
+from agents.sweep.matrix import Matrix, registered_tasks
+from agents.sweep.trials import run_trial, train_config
 
 ROOT = Path(__file__).resolve().parents[2]
 TASK = "SlopeTraction-v0"
@@ -58,7 +50,7 @@ def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_
     assert m.algorithms == ["ppo", "a2c", "sac", "td3", "ppo_lagrangian"]
     assert m.seeds == [0, 1, 2, 3, 4]
     assert m.tasks == registered_tasks() and TASK in m.tasks
-    assert m.timesteps == {a: ALGORITHMS[a].timesteps for a in m.algorithms}
+    assert m.timesteps == {a: ALGORITHMS[a].budget.timesteps for a in m.algorithms}
     trials = m.trials()
     everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
     assert len(everywhere) >= 4
@@ -87,20 +79,10 @@ def test_trials_keep_training_and_suite_seeds_apart(tmp_path):
     assert suite_seeds(m.n_episodes).min() >= SUITE_SEED_BASE
 
 
-def test_train_config_passes_algo_only_where_trainconfig_has_it(tmp_path, monkeypatch):
-    from agents.training import TrainConfig
-
-    has_algo = "algo" in {f.name for f in dataclasses.fields(TrainConfig)}
-    monkeypatch.setitem(ALGORITHMS, "a2c", Algorithm("a2c", timesteps=10, quick_timesteps=10))
+def test_train_config_names_the_trials_algorithm(tmp_path):
     m = _tiny(algorithms=["a2c"], timesteps={"a2c": 10})
-    trial = m.trials()[-1]
-    if has_algo:
-        assert train_config(m, trial, tmp_path).algo == "a2c"
-    else:
-        with pytest.raises(ValueError, match="TrainConfig.algo"):
-            train_config(m, trial, tmp_path)
-    cfg = train_config(_tiny(), _tiny().trials()[-1], tmp_path)
-    assert getattr(cfg, "algo", "ppo") == "ppo"
+    assert train_config(m, m.trials()[-1], tmp_path).algo == "a2c"
+    assert train_config(_tiny(), _tiny().trials()[-1], tmp_path).algo == "ppo"
 
 
 def test_a_folder_refuses_another_matrix(tmp_path):
@@ -249,7 +231,7 @@ def test_a_task_whose_oracle_is_beaten_is_flagged_and_left_out_of_the_aggregates
     res = gather(m, tmp_path, n_resamples=100)
     assert res["oracle_beaten"] == {TASK: ["paper_rule"]}
     assert res["aggregated_tasks"] == [] and res["aggregates"]["normalized_score"] == {}
-    from agents.benchmark import leaderboard_markdown
+    from agents.sweep.leaderboard import leaderboard_markdown
 
     assert "The oracle is beaten on this task" in leaderboard_markdown(res, [])
 
@@ -280,7 +262,7 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_a_bea
     assert rows["ppo"]["feasible_runs"] == 0 and rows["oracle"]["feasible"] is True
     assert res["infeasible"] == {task: ["ppo"]} and res["oracle_beaten"] == {}
     assert task not in res["aggregated_tasks"]
-    from agents.benchmark import leaderboard_markdown
+    from agents.sweep.leaderboard import leaderboard_markdown
 
     board = leaderboard_markdown(res, [])
     assert "**ppo** (infeasible)" in board and "The oracle is beaten" not in board
@@ -295,8 +277,9 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_a_bea
 def test_a_task_without_an_optimum_gets_raw_return_rows(tmp_path, monkeypatch):
     """Pendulum-v1: no baselines, no normalised score; the learner's row is its raw return."""
     small = {"n_steps": 256, "batch_size": 256, "n_epochs": 1, "n_envs": 4}
-    monkeypatch.setitem(ALGORITHMS, "ppo", dataclasses.replace(ALGORITHMS["ppo"],
-                                                               hyperparams=small))
+    ppo = ALGORITHMS["ppo"]
+    monkeypatch.setitem(ALGORITHMS, "ppo", dataclasses.replace(
+        ppo, budget=dataclasses.replace(ppo.budget, hyperparams=small)))
     m = Matrix(algorithms=["ppo"], tasks=["Pendulum-v1"], seeds=[0], timesteps={"ppo": 1024},
                n_envs={"ppo": 4}, n_episodes=2, n_blocks=1, eval_freq=10**9,
                n_eval_episodes=1, checkpoint_freq=10**9)
@@ -308,7 +291,7 @@ def test_a_task_without_an_optimum_gets_raw_return_rows(tmp_path, monkeypatch):
     assert row["agent"] == "ppo" and row["mean_return"] < 0  # Pendulum's reward is ≤ 0
     assert "normalized_score" not in row and row["steady_state_regret_N"] is None
     assert row["timesteps"] == 1024
-    from agents.benchmark import leaderboard_markdown
+    from agents.sweep.leaderboard import leaderboard_markdown
 
     board = leaderboard_markdown(res, [])
     assert "raw return only" in board and "## Aggregates" not in board

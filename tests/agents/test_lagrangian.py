@@ -9,16 +9,15 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.logger import KVWriter, Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from agents.lagrangian import (
+from agents.config.lagrangian_settings import LagrangianConfig, split_lagrangian_hyperparams
+from agents.training.lagrangian import (
     DEFAULT_LAGRANGIAN_HYPERPARAMS_FILE,
     LagrangeMultiplierCallback,
-    LagrangianConfig,
     LagrangianRewardWrapper,
     PIDState,
     find_lagrangian_wrapper,
     load_lagrangian_hyperparams,
     pid_lagrangian_update,
-    split_lagrangian_hyperparams,
 )
 
 EPISODE = 10
@@ -157,7 +156,7 @@ def test_hyperparams_file_loads():
 
 
 def test_lagrangian_settings_are_parsed_not_evaluated(tmp_path):
-    from agents.hyperparams import HyperparamsError
+    from agents.config.expressions import HyperparamsError
 
     marker = tmp_path / "marker"
     escape = (f"dict(cost_limit=1.0) if __import__('os').system('touch {marker}') == 0 "

@@ -11,15 +11,17 @@ import yaml
 from agent_helpers import StopAt, pendulum_config, policy_parameters
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from agents.hyperparams import HyperparamsError, load_hyperparams, parse_hyperparams
-from agents.lagrangian import (
+from agents.config.expressions import HyperparamsError
+from agents.config.hyperparams import load_hyperparams, parse_hyperparams
+from agents.config.lagrangian_settings import LagrangianConfig
+from agents.training.checkpoints import latest_checkpoint
+from agents.training.lagrangian import (
     LagrangeMultiplierCallback,
-    LagrangianConfig,
     LagrangianRewardWrapper,
     make_lagrangian_training_env,
     training_cost_limit,
 )
-from agents.training import latest_checkpoint, train
+from agents.training.trainer import train
 
 ENV = "SlopeTractionStable-v0"
 
@@ -79,7 +81,7 @@ def test_the_cost_limit_is_scaled_to_the_training_episodes():
     assert training_cost_limit(ENV, {}, 2.0) == (2.0, 200, 200)
     import gymnasium as gym
 
-    from agents.envs import make_env
+    from agents.environments import make_env
 
     env = make_env(ENV)
     assert env.unwrapped.cost_limit_for(20) == pytest.approx(0.2)  # the env's own rule
@@ -165,7 +167,7 @@ def test_resume_of_ppo_lagrangian_is_bit_exact(tmp_path, tiny_yaml, lagrangian_r
 
 
 def test_resume_refuses_a_checkpoint_without_its_lambda_state(tmp_path, tiny_yaml):
-    from agents.loading import ModelLoadError
+    from agents.runs.files import ModelLoadError
 
     cfg = _config(tmp_path / "c", tiny_yaml)
     run = train(cfg, callbacks=[StopAt(700)])

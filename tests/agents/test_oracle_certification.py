@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.report import ACCEPT_TD_GAP, Benchmark, run_benchmark
+from agents.evaluation.report import ACCEPTANCE, Benchmark, run_benchmark
 from slope_env.envs.registration import ENV_IDS
 
 #: Largest negative per-step regret allowed to the oracle [fraction of W]: on the
@@ -74,7 +74,7 @@ def test_oracle_passes_its_own_policy_map_acceptance(bench):
     env_id, out = bench
     pm = out["maps"]["oracle"]
     dev = out["report"]["agents"]["oracle"]["policy_map"]
-    assert dev["max_td_gap_frac_W"] <= ACCEPT_TD_GAP, (env_id, dev)
+    assert dev["max_td_gap_frac_W"] <= ACCEPTANCE.td_tol_near, (env_id, dev)
     f = ENV_IDS[env_id].get("front_load_fraction")
     if f is None:
         assert dev["passes"], (env_id, dev)

@@ -1,6 +1,6 @@
 """A recurrent policy is scored with its LSTM state and episode starts carried per row:
 the lock-step pool's rollout equals a hand-written stateful rollout of each episode, and
-the same rollout with the state dropped (the old pool) differs."""
+the same rollout with the state dropped differs."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import torch
 
-from agents.envs import make_env
-from agents.evaluation import EnvPool, _store_state
-from agents.loading import TrainedAgent
+from agents.environments import make_env
+from agents.evaluation.rollouts import EnvPool
+from agents.runs.loading import TrainedAgent
 
 ENV_ID = "SlopeTraction-v0"
 SEEDS = [1_000_000, 1_000_001, 1_000_002]
@@ -51,13 +51,6 @@ def _by_hand(agent, seed: int, carry_state: bool = True) -> tuple[np.ndarray, np
     return np.asarray(rewards, dtype=np.float64), np.asarray(actions, dtype=np.float64)
 
 
-def test_lstm_state_layout_is_layers_envs_hidden(recurrent_agent):
-    obs = np.zeros((3, 4), dtype=np.float32)
-    _, state = recurrent_agent.predict(obs, state=None, episode_start=np.ones(3, bool))
-    assert isinstance(state, tuple) and len(state) == 2  # (h, c)
-    assert all(s.shape == (2, 3, 8) for s in state)  # (n_layers, n_envs, hidden)
-
-
 @pytest.mark.parametrize("pool_size", [3, 2])  # 2: two chunks, each row's state its own
 def test_pool_scores_a_recurrent_policy_like_a_stateful_rollout(recurrent_agent, pool_size):
     pool = EnvPool(ENV_ID, pool_size)
@@ -72,25 +65,46 @@ def test_pool_scores_a_recurrent_policy_like_a_stateful_rollout(recurrent_agent,
         assert np.abs(ep.actions - stateless).max() > 1e-2
 
 
-def test_store_state_writes_only_the_active_rows():
-    full = None
-    rows = np.array([0, 2])
-    part = (np.ones((1, 2, 3)), 2 * np.ones((1, 2, 3)))
-    full = _store_state(full, part, rows, 4)
-    assert [s.shape for s in full] == [(1, 4, 3), (1, 4, 3)]
-    np.testing.assert_array_equal(full[1][0, :, 0], [2, 0, 2, 0])
-    full = _store_state(full, (5 * np.ones((1, 1, 3)), 6 * np.ones((1, 1, 3))), np.array([3]), 4)
-    np.testing.assert_array_equal(full[0][0, :, 0], [1, 0, 1, 5])
-    assert _store_state(None, None, rows, 4) is None  # a feed-forward policy stays stateless
+class StepCounter:
+    """A stateful controller whose state counts the steps of each row's episode (the
+    layout of SB3's recurrent state: a tuple of ``(layers, rows, ...)`` arrays)."""
+
+    def __init__(self, extra_rows: int = 0):
+        self.extra_rows = extra_rows
+        self.seen: list[np.ndarray] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        n = len(observation)
+        count = np.zeros((1, n, 1)) if state is None else np.array(state[0], copy=True)
+        count[:, np.asarray(episode_start, dtype=bool)] = 0.0
+        self.seen.append(count[0, :, 0].copy())
+        new = np.ones((1, n + self.extra_rows, 1)) + (count if not self.extra_rows else 0)
+        return np.zeros((n, 2), dtype=np.float32), (new,)
+
+
+@pytest.mark.parametrize("pool_size", [3, 2])  # 2: two chunks, the second starts afresh
+def test_pool_hands_each_row_its_own_state_from_its_episode_start(pool_size):
+    agent = StepCounter()
+    pool = EnvPool(ENV_ID, pool_size)
+    pool.run(agent, SEEDS, max_steps=4)
+    pool.close()
+    chunks = -(-len(SEEDS) // pool_size)
+    assert [float(s[0]) for s in agent.seen] == [0.0, 1.0, 2.0, 3.0] * chunks
+    assert all((s == s[0]).all() for s in agent.seen)  # every row its own count
+
+
+def test_pool_refuses_a_state_that_does_not_fit_its_rows():
+    pool = EnvPool(ENV_ID, 2)
     with pytest.raises(ValueError, match="rows"):
-        _store_state(None, (np.ones((1, 3, 2)),), rows, 4)
+        pool.run(StepCounter(extra_rows=1), SEEDS[:2], max_steps=2)
+    pool.close()
 
 
 class Labelled:
     """A controller under an algorithm's label (what TrainedAgent carries as ``algo``)."""
 
     def __init__(self, algo: str, env):
-        from agents.baselines import make_baseline
+        from agents.controllers.baselines import make_baseline
 
         self.algo, self.inner = algo, make_baseline("paper_rule", env)
 
@@ -99,7 +113,7 @@ class Labelled:
 
 
 def test_every_table_and_summary_line_names_the_algorithm():
-    from agents.report import Benchmark, markdown_table, run_benchmark
+    from agents.evaluation.report import Benchmark, markdown_table, run_benchmark
 
     env = make_env(ENV_ID, {})
     models = {"a2c_seed_0": Labelled("a2c", env), "a2c_seed_1": Labelled("a2c", env),

@@ -7,18 +7,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from agents.envs import make_env
-from agents.evaluation import (
-    EnvPool,
-    Episode,
-    evaluate_on_suite,
-    gain_over_paper_rule,
-    ramp_steps,
-    relative_score_ci,
-    steady_state_regret,
-    suite_seeds,
-)
-from agents.report import Benchmark, markdown_table, run_benchmark
+from agents.environments import make_env
+from agents.evaluation.report import Benchmark, markdown_table, run_benchmark
+from agents.evaluation.rollouts import EnvPool, Episode
+from agents.evaluation.statistics import gain_over_paper_rule, relative_score_ci
+from agents.evaluation.suite import evaluate_on_suite, ramp_steps, steady_state_regret, suite_seeds
 
 ENV_ID = "SlopeTraction-v0"
 CI_KEYS = {"normalized_score": "normalized_score_ci95",
@@ -72,7 +65,7 @@ def test_steady_state_regret_skips_the_ramp():
 
 def test_oracle_steady_state_regret_is_far_below_its_mean_regret():
     pool = EnvPool(ENV_ID, 4)
-    from agents.baselines import make_baseline
+    from agents.controllers.baselines import make_baseline
 
     res = evaluate_on_suite(make_baseline("oracle", pool.envs[0]), "oracle", pool,
                             suite_seeds(4))
@@ -135,16 +128,15 @@ def test_markdown_table_shows_the_new_columns(small_report):
 
 
 def test_report_aggregates_without_rliable_say_how_to_install_it(monkeypatch):
-    import agents.evaluation as evaluation
-    import agents.statistics
-    from agents import report
+    import agents.evaluation.statistics as statistics
+    from agents.evaluation import report
 
     def missing():
         raise ImportError("the stratified bootstrap ... pip install -e '.[bench]'")
 
-    monkeypatch.setattr(agents.statistics, "_rliable", missing)
+    monkeypatch.setattr(statistics, "_rliable", missing)
     m = np.array([[0.9, 1.0, 0.95], [0.97, 0.99, 0.93]])
     agg = report._aggregate(m, seed=0)
-    assert agg["iqm"] == pytest.approx(evaluation.iqm(m))
+    assert agg["iqm"] == pytest.approx(statistics.iqm(m))
     assert agg["mean"] == pytest.approx(m.mean())
     assert all(np.isnan(agg["iqm_ci95"])) and ".[bench]" in agg["note"]

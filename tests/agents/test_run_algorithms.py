@@ -9,9 +9,11 @@ import pytest
 import torch
 from agent_helpers import StopAt, max_difference, pendulum_config, policy_parameters
 
-from agents.hyperparams import HyperparamsError, algorithm_class
-from agents.loading import load_trained_agent
-from agents.training import latest_checkpoint, train
+from agents.config.algorithms import algorithm_class
+from agents.config.expressions import HyperparamsError
+from agents.runs.loading import load_trained_agent
+from agents.training.checkpoints import latest_checkpoint
+from agents.training.trainer import train
 
 YAML = {
     "a2c": "n_envs: 4\n  n_steps: 8\n  normalize: true\n  policy_kwargs: \"dict(net_arch=[16])\"",
@@ -82,13 +84,13 @@ def test_train_cli_algo_default_yaml_is_required(tmp_path, capsys):
 
 
 class MyPPO(algorithm_class("ppo")):
-    """Your own algorithm: any SB3-style class, registered by one line in ALGORITHMS."""
+    """Your own algorithm: any SB3-style class, registered by one entry in ALGORITHMS."""
 
 
 def test_your_own_algorithm_is_one_registry_line(tmp_path, monkeypatch):
-    from agents import hyperparams
+    from agents.config.algorithms import ALGORITHMS, Algorithm
 
-    monkeypatch.setitem(hyperparams.ALGORITHMS, "my_ppo", f"{__name__}:MyPPO")
+    monkeypatch.setitem(ALGORITHMS, "my_ppo", Algorithm("my_ppo", f"{__name__}:MyPPO"))
     hp = tmp_path / "my_ppo.yml"
     hp.write_text("Pendulum-v1:\n  n_envs: 2\n  n_timesteps: 256\n  n_steps: 64\n"
                   "  batch_size: 64\n  normalize: false\n")

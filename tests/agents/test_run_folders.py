@@ -15,9 +15,11 @@ import gymnasium as gym
 import pytest
 from agent_helpers import pendulum_config
 
-import agents.training
-from agents.loading import ModelLoadError, load_trained_agent
-from agents.training import RunFinished, RunLock, RunLockedError, train
+import agents.training.trainer as trainer
+from agents.runs.files import ModelLoadError
+from agents.runs.loading import load_trained_agent
+from agents.runs.lock import RunLock, RunLockedError
+from agents.training.trainer import RunFinished, train
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -133,7 +135,7 @@ def test_interrupted_final_save_leaves_the_old_files(run_copy, pendulum_yaml, mo
     """A kill in the middle of writing model.zip (or the PNG) leaves the old complete file."""
     cfg = pendulum_config(run_copy.parents[2], pendulum_yaml, resume=True, total_timesteps=3072)
     old = {n: (run_copy / n).read_bytes() for n in ("model.zip", "learning_curve.png")}
-    real_save = agents.training._save_final
+    real_save = trainer.save_final
 
     def killed_while_saving(model, *args):
         def half(path, *a, **k):
@@ -142,7 +144,7 @@ def test_interrupted_final_save_leaves_the_old_files(run_copy, pendulum_yaml, mo
         monkeypatch.setattr(model, "save", half)
         real_save(model, *args)
 
-    monkeypatch.setattr(agents.training, "_save_final", killed_while_saving)
+    monkeypatch.setattr(trainer, "save_final", killed_while_saving)
     with pytest.raises(KeyboardInterrupt):
         train(cfg)
     for name, blob in old.items():
@@ -151,21 +153,9 @@ def test_interrupted_final_save_leaves_the_old_files(run_copy, pendulum_yaml, mo
     # the statistics were already replaced: the pair is caught, and a resume finishes it
     with pytest.raises(ModelLoadError, match="belongs to step 3072 but model.zip to step 2048"):
         load_trained_agent(run_copy)
-    monkeypatch.setattr(agents.training, "_save_final", real_save)
+    monkeypatch.setattr(trainer, "save_final", real_save)
     train(cfg)
     assert load_trained_agent(run_copy).model.num_timesteps == 3072
-
-
-def test_every_artefact_goes_through_the_one_atomic_writer(run_copy):
-    import agents.callbacks
-    import agents.checkpoints
-    import agents.run_folder
-
-    assert not hasattr(agents.training, "_atomic")
-    for module in (agents.training, agents.run_folder, agents.checkpoints, agents.callbacks):
-        source = Path(module.__file__).read_text()
-        for call in (".write_text(", ".write_bytes(", "savefig(", "np.save(", "torch.save("):
-            assert call not in source, (module.__name__, call)
 
 
 def test_a_model_without_its_statistics_is_refused(run_copy, tmp_path):

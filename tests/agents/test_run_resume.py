@@ -9,7 +9,8 @@ import pytest
 import torch
 from agent_helpers import StopAt, max_difference, pendulum_config, policy_parameters
 
-from agents.training import latest_checkpoint, train
+from agents.training.checkpoints import latest_checkpoint
+from agents.training.trainer import train
 
 
 @pytest.mark.parametrize("stop_at", [1500, 2100])

@@ -7,7 +7,8 @@ import torch
 import torch.nn as nn
 import yaml
 
-from agents.hyperparams import HyperparamsError, parse_expression, parse_hyperparams
+from agents.config.expressions import HyperparamsError, parse_expression
+from agents.config.hyperparams import parse_hyperparams
 
 # entries in the style of rl-baselines3-zoo/hyperparams/{ppo,a2c}.yml
 ZOO = """\
@@ -98,7 +99,7 @@ def test_normalize_mappings_are_honoured(normalize, expected):
 
 
 def test_normalize_kwargs_reach_vecnormalize(tmp_path):
-    from agents.envs import make_training_env
+    from agents.environments import make_training_env
 
     hp = parse_hyperparams("Pendulum-v1", {"normalize": {"norm_reward": False, "clip_obs": 3.0}})
     venv = make_training_env("Pendulum-v1", 1, 0, normalize=hp.normalize,

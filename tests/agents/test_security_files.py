@@ -21,8 +21,9 @@ import numpy as np
 import pytest
 from agent_helpers import pendulum_config
 
-from agents.loading import ModelLoadError, load_trained_agent
-from agents.training import train
+from agents.runs.files import ModelLoadError
+from agents.runs.loading import load_trained_agent
+from agents.training.trainer import train
 
 
 class Payload:
@@ -94,12 +95,12 @@ def test_pickled_vecnormalize_beside_a_genuine_model_is_never_unpickled(run_copy
     marker = tmp_path / "marker"
     (run_copy / "vecnormalize.json").unlink()
     (run_copy / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
-    with pytest.raises(ModelLoadError, match="old pickle format.*convert_legacy"):
+    with pytest.raises(ModelLoadError, match="vecnormalize.json is missing"):
         load_trained_agent(run_copy / "model.zip")
     out = tmp_path / "report"
     assert evaluate.main(["--env", "Pendulum-v1", "--model", str(run_copy / "model.zip"),
                           "--output", str(out), "--episodes", "1"]) == 2
-    assert "python -m agents.convert_legacy" in capsys.readouterr().err
+    assert "vecnormalize.json is missing" in capsys.readouterr().err
     assert not marker.exists() and not out.exists()
 
 
@@ -173,7 +174,7 @@ def test_resume_refuses_a_pickled_checkpoint_statistics_file(run_copy, tmp_path,
     (ckpt / "ckpt_2048_vecnormalize.json").unlink()
     (ckpt / "ckpt_2048_vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
     before = _digest(run_copy)
-    with pytest.raises(ModelLoadError, match="old pickle format.*convert_legacy"):
+    with pytest.raises(ModelLoadError, match="statistics not found"):
         train(_resume_cfg(run_copy, pendulum_yaml))
     assert not marker.exists()
     assert _digest(run_copy) == before
@@ -226,29 +227,6 @@ def test_eval_escape_in_a_runs_config_for_resume(run_copy, tmp_path, pendulum_ya
     with pytest.raises(ModelLoadError, match="policy_kwargs"):  # and when evaluating it
         load_trained_agent(run_copy)
     assert not marker.exists()
-
-
-def test_conversion_is_opt_in_and_converts_a_trusted_file(run_copy, tmp_path, obs, capsys):
-    """The old format: refused by default; converted by the explicit command; same policy."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    from agents.convert_legacy import main as convert
-    from agents.loading import NormalizationStats
-
-    stats = NormalizationStats.from_json((run_copy / "vecnormalize.json").read_text(), "x")
-    legacy = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
-    legacy.obs_rms.mean, legacy.obs_rms.var = stats.obs_mean, stats.obs_var
-    legacy.obs_rms.count = stats.obs_count
-    legacy.save(str(run_copy / "vecnormalize.pkl"))  # what the old train.py wrote
-    expected = load_trained_agent(run_copy).predict(obs)[0]
-    (run_copy / "vecnormalize.json").unlink()
-    with pytest.raises(ModelLoadError, match="--trust-pickles"):
-        load_trained_agent(run_copy)
-    assert convert([str(run_copy)]) == 2  # no opt-in: refused, nothing written
-    assert "--trust-pickles" in capsys.readouterr().err
-    assert not (run_copy / "vecnormalize.json").exists()
-    assert convert([str(run_copy), "--trust-pickles"]) == 0
-    np.testing.assert_array_equal(load_trained_agent(run_copy).predict(obs)[0], expected)
 
 
 def test_a_pickle_in_policy_pth_is_refused_by_the_tensor_only_reader(run_copy, tmp_path):

@@ -157,7 +157,7 @@ def _boundary_costs(threshold=None, vector=False):
     """Cost and W_f / W - f of a set-point agent aiming exactly at W_f = f W (the oracle
     without margin, no clinometer noise) through the float32 observation, settled at six
     constant (slope, slip); ``threshold`` overrides the cost rule's W_f threshold [N]."""
-    from agents.baselines import OracleAgent
+    from agents.controllers.baselines import OracleAgent
 
     kw = {"clinometer_noise": 0.0}
     env = (gym.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point", **kw)

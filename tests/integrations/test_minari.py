@@ -17,7 +17,7 @@ pytest.importorskip("h5py", reason="Minari's HDF5 storage needs h5py: pip instal
                     "'minari[hdf5]' (the datasets extra)")
 
 import slope_env  # noqa: E402, F401
-from agents.baselines import make_baseline  # noqa: E402
+from agents.controllers.baselines import make_baseline  # noqa: E402
 from agents.datasets import DatasetError, collect_dataset, main  # noqa: E402
 from slope_env.envs._core import INFO_KEYS, INFO_STR_KEYS  # noqa: E402
 

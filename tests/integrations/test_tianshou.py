@@ -19,7 +19,7 @@ from tianshou.algorithm.algorithm_base import Policy  # noqa: E402
 from tianshou.data import Batch, Collector  # noqa: E402
 
 import slope_env  # noqa: E402, F401
-from agents.baselines import make_baseline  # noqa: E402
+from agents.controllers.baselines import make_baseline  # noqa: E402
 from slope_env.envs.adapters import make_tianshou_env  # noqa: E402
 
 

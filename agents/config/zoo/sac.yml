@@ -1,0 +1,31 @@
+# SAC in RL Baselines3 Zoo format. `python train.py --algo sac`. SAC at its defaults does
+# ~83 env steps/s here (one gradient step per env step); 16 native envs with 2 gradient
+# steps per 16 transitions trade sample efficiency for wall time. gamma 0.2.
+# Measured on seed 0 (docs/agents.md, "Other algorithms"): 1.5e5 steps score 0.9956 in
+# 122 s of CPU; the benchmark matrix runs 1e5 (0.9917, 71 s) to fit its hour; one gradient
+# step instead of 2 at 1.5e5: 0.9899 in 60 s.
+SlopeTraction-v0: &slope_traction
+  n_envs: 16
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  learning_starts: 2000
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 2
+  gamma: 0.2
+  tau: 0.02
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SlopeTractionWide-v0:
+  <<: *slope_traction
+
+SlopeTractionRandomSoil-v0:
+  <<: *slope_traction
+
+# the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
+# reward (agents/config/zoo/ppo_lagrangian.yml prices it)
+SlopeTractionStable-v0:
+  <<: *slope_traction

@@ -1,0 +1,32 @@
+# TD3 in RL Baselines3 Zoo format. `python train.py --algo td3`. SAC (like TD3) at its defaults does
+# ~83 env steps/s here (one gradient step per env step); 16 native envs with one gradient
+# step per 16 transitions trade sample efficiency for wall time. gamma 0.2.
+# Tried on seed 0 (docs/agents.md, "Other algorithms"): 1 gradient step per vector step
+# scores 0.9786 in 40 s of CPU, 2 scored 0.9739 in 82 s; exploration noise 0.1: 0.9510.
+SlopeTraction-v0: &slope_traction
+  n_envs: 16
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  learning_starts: 2000
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 1
+  gamma: 0.2
+  tau: 0.02
+  noise_type: 'normal'
+  noise_std: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SlopeTractionWide-v0:
+  <<: *slope_traction
+
+SlopeTractionRandomSoil-v0:
+  <<: *slope_traction
+
+# the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
+# reward (agents/config/zoo/ppo_lagrangian.yml prices it)
+SlopeTractionStable-v0:
+  <<: *slope_traction

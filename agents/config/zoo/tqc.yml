@@ -1,0 +1,30 @@
+# TQC (sb3-contrib: pip install -e ".[contrib]") in RL Baselines3 Zoo format. `python train.py --algo tqc`. SAC at its defaults does
+# ~83 env steps/s here (one gradient step per env step); 16 native envs with 2 gradient
+# steps per 16 transitions trade sample efficiency for wall time. gamma 0.2 as for PPO.
+# Measured on seed 0 (docs/agents.md, "Other algorithms"): normalised score 0.9960, gain
+# over the paper's rule 0.922, in 262 s of CPU (5 x PPO's); not tuned further.
+SlopeTraction-v0: &slope_traction
+  n_envs: 16
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  learning_starts: 2000
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 2
+  gamma: 0.2
+  tau: 0.02
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25)"
+
+SlopeTractionWide-v0:
+  <<: *slope_traction
+
+SlopeTractionRandomSoil-v0:
+  <<: *slope_traction
+
+# the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
+# reward (agents/config/zoo/ppo_lagrangian.yml prices it)
+SlopeTractionStable-v0:
+  <<: *slope_traction

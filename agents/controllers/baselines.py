@@ -1,0 +1,276 @@
+"""Baseline controllers with the same ``predict`` interface as a stable-baselines3 model.
+
+Every agent maps a batch of observations ``[slope (rad), slip_ratio (-), e (-), H (cm)]``
+(the ``SlopeTraction`` observation, see ``slope_env/envs/slope_traction.py``) to actions in
+``[-1, 1]^2``, the rate-limited adjustments ``Δe = a0 * eccentricity_rate`` and
+``ΔH = a1 * hook_height_rate``. A set-point agent steers toward its target as fast as the
+rates allow: ``a = clip((target - current) / rate, -1, 1)``, so it lands exactly on the
+target and then holds it (``a = 0``).
+
+======================  =================================================================
+name                    target
+======================  =================================================================
+``oracle``              the task's own optimum ``env.task_optimum(terrain slope, measured
+                        slip)`` (the one ``info`` reports), the terrain slope read off the
+                        clinometer by taking away the body pitch the model predicts at the
+                        current (e, H); on a front-load-constrained task (W_f >= f W) it
+                        keeps a front-load margin :data:`ORACLE_FRONT_LOAD_MARGIN`
+``paper_rule``          the paper's recommendation e = 1/6, H = 35 cm (the safety-box corner)
+``untuned``             the vehicle as built: e = 0, H = 0 cm
+``front_load_tracker``  H = 0 and the e at which rigid-body statics puts W_f at (f + margin)
+                        W on the *measured* slope: no soil model, no table
+``random``              uniform random actions (seeded)
+======================  =================================================================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+OBS_SLOPE, OBS_SLIP, OBS_ECCENTRICITY, OBS_HOOK_HEIGHT = 0, 1, 2, 3
+
+PAPER_ECCENTRICITY = 1.0 / 6.0  # paper's rule: CG moved forward to the safety limit (-)
+PAPER_HOOK_HEIGHT = 35.0  # paper's rule: hook raised to the safety limit (cm)
+
+#: The oracle's front-load margin on a constrained task, as a fraction of W: it targets
+#: W_f = (f + margin) W, not the boundary itself, because it acts on the noisy clinometer
+#: (std 0.002 rad moves its W_f estimate by ~0.001 W) -- measured in docs/envs.md.
+ORACLE_FRONT_LOAD_MARGIN = 0.002
+#: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
+#: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in
+#: docs/envs.md.
+TRACKER_FRONT_LOAD_MARGIN = 0.005
+
+
+def _unwrapped(env: gym.Env | Any) -> Any:
+    return getattr(env, "unwrapped", env)
+
+
+def _require(env: Any, names: tuple[str, ...]) -> None:
+    missing = [n for n in names if not hasattr(env, n)]
+    if missing:
+        raise TypeError(
+            f"{type(env).__name__} lacks {missing}; the baselines need a SlopeTraction env"
+        )
+
+
+class BaselineAgent:
+    """Base class: ``predict(obs, state=None, episode_start=None, deterministic=True)``."""
+
+    name = "baseline"
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        actions = self._actions(np.atleast_2d(obs))
+        actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
+        return (actions[0] if single else actions), None
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class SetpointAgent(BaselineAgent):
+    """Steer (e, H) toward a target as fast as the env's rate limits allow."""
+
+    name = "setpoint"
+
+    def __init__(self, env: gym.Env, eccentricity: float = 0.0, hook_height: float = 0.0):
+        base = _unwrapped(env)
+        _require(base, ("eccentricity_rate", "hook_height_rate", "eccentricity_range",
+                        "hook_height_range"))
+        self.eccentricity_rate = float(base.eccentricity_rate)
+        self.hook_height_rate = float(base.hook_height_rate)
+        # a target outside the mechanism's range could never be reached: clip it
+        self.eccentricity = float(np.clip(eccentricity, *base.eccentricity_range))
+        self.hook_height = float(np.clip(hook_height, *base.hook_height_range))
+
+    def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = obs.shape[0]
+        return np.full(n, self.eccentricity), np.full(n, self.hook_height)
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        e_target, h_target = self.targets(obs)
+        a_e = (e_target - obs[:, OBS_ECCENTRICITY]) / self.eccentricity_rate
+        a_h = (h_target - obs[:, OBS_HOOK_HEIGHT]) / self.hook_height_rate
+        return np.stack([a_e, a_h], axis=1)
+
+
+class PaperRuleAgent(SetpointAgent):
+    """The paper's rule: e = 1/6, H = 35 cm whatever the slope."""
+
+    name = "paper_rule"
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env, PAPER_ECCENTRICITY, PAPER_HOOK_HEIGHT)
+
+
+class UntunedAgent(SetpointAgent):
+    """The untuned vehicle: e = 0, H = 0 cm (score 0 by definition)."""
+
+    name = "untuned"
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env, 0.0, 0.0)
+
+
+class OracleAgent(SetpointAgent):
+    """Steer toward the analytical optimum for the observed slope and slip (score 1).
+
+    The clinometer reads the terrain slope plus the body's pitch θ_t, and the pitch moves
+    with e and H (load transfer changes the sinkages). The oracle knows the model, so it
+    reads the terrain slope β off the measurement m by solving m = β + θ_t(β, i, e, H)
+    (fixed point on the table's inclination; θ_t changes by ~1 % of a change of β, so
+    three passes leave ~1e-8 rad). Targeting the optimum at m itself would move the
+    target with the mechanism and, next to the T_D = 0 line where H_opt jumps between 0
+    and 35 cm, settle H in between.
+    """
+
+    name = "oracle"
+
+    def __init__(self, env: gym.Env, front_load_margin: float = ORACLE_FRONT_LOAD_MARGIN):
+        super().__init__(env)
+        base = _unwrapped(env)
+        _require(base, ("table",))
+        self.table = base.table
+        self.eccentricity_range = tuple(base.eccentricity_range)
+        self.hook_height_range = tuple(base.hook_height_range)
+        # the task's own optimum (what info reports, e.g. the constrained one); with a
+        # randomised soil the agent cannot know the episode's soil: the table it was
+        # built with, as before
+        own = getattr(getattr(base, "setup", None), "task_optimum_values", None) is not None
+        self._optimum = base.task_optimum if own else self.table.optimum
+        self.front_load_fraction = getattr(base, "front_load_fraction", None)
+        self.weight = float(getattr(base, "weight", 5880.0))
+        if not (np.isfinite(front_load_margin) and 0.0 <= front_load_margin < 0.5):
+            raise ValueError(f"front_load_margin={front_load_margin!r}: needs a fraction of "
+                             "W in [0, 0.5)")
+        self.front_load_margin = float(front_load_margin)
+
+    def terrain_slope(self, obs: np.ndarray) -> np.ndarray:
+        """The terrain slope β (rad) with β + θ_t(β, i, e, H) = the measured slope."""
+        measured = obs[:, OBS_SLOPE]
+        args = (obs[:, OBS_SLIP], obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
+        beta = measured
+        for _ in range(3):
+            pitch = self.table.lookup(beta, *args)["inclination"]
+            beta = np.where(np.isfinite(pitch), measured - pitch, beta)
+        return beta
+
+    def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        beta, slip = self.terrain_slope(obs), obs[:, OBS_SLIP]
+        e_opt, h_opt, _ = self._optimum(beta, slip)
+        e_opt = np.clip(np.broadcast_to(e_opt, obs.shape[:1]), *self.eccentricity_range)
+        h_opt = np.clip(np.broadcast_to(h_opt, obs.shape[:1]), *self.hook_height_range)
+        if self.front_load_fraction is not None and self.front_load_margin > 0:
+            e_opt = self.eccentricity_at_front_load(
+                beta, slip, h_opt, (self.front_load_fraction + self.front_load_margin)
+                * self.weight, e_opt)
+        return e_opt, h_opt
+
+    def eccentricity_at_front_load(self, slope, slip, hook_height, front_load, e_start,
+                                   iterations: int = 4) -> np.ndarray:
+        """The e [-] where the table's W_f(slope, slip, e, H) equals ``front_load`` [N] at
+        the lowest e <= ``e_start`` reachable by Newton steps (W_f falls with e; it is
+        piecewise linear in e on the table, so a few steps land on it), clipped to the
+        mechanism's range. T_D depends on (e, H) only through W_f (docs/constrained.md),
+        so moving e at fixed H is the whole margin."""
+        e = np.array(e_start, dtype=np.float64)
+        lo, hi = self.eccentricity_range
+        de = 1e-4
+        for _ in range(iterations):
+            w0 = self.table.lookup(slope, slip, e, hook_height)["front_load"]
+            w1 = self.table.lookup(slope, slip, e - de, hook_height)["front_load"]
+            slope_w = (w1 - w0) / de  # -dW_f/de > 0
+            step = np.where(slope_w > 0, (w0 - front_load) / np.maximum(slope_w, 1e-9), 0.0)
+            e = np.clip(e + step, lo, hi)
+        return np.minimum(e, e_start)
+
+
+class FrontLoadTrackerAgent(SetpointAgent):
+    """A constraint-tracking heuristic: hold the hook at its lowest (H = 0) and set e where
+    rigid-body statics (eq (7) without sinkage pitch, rolling resistance or drawbar pull)
+    puts the front axle load at (f + margin) W on the *measured* slope m:
+
+        W_f / W = (1/2 − e) cos m − (h_g / D) sin m
+        ⇒  e = 1/2 − ((f + margin) + (h_g / D) sin m) / cos m
+
+    Information used: the clinometer reading (pitch and noise included), the vehicle's
+    wheelbase D and height of G h_g, and f -- no soil model, no table, no slip. f is the
+    env's ``front_load_fraction`` (the default 0.2 on envs without one, where the target
+    is then clipped to the safety box, their constraint: e = 1/6, H = 0).
+    """
+
+    name = "front_load_tracker"
+
+    def __init__(self, env: gym.Env, front_load_margin: float = TRACKER_FRONT_LOAD_MARGIN):
+        super().__init__(env, 0.0, 0.0)
+        base = _unwrapped(env)
+        _require(base, ("model", "eccentricity_range", "hook_height_range"))
+        from slope_env.model.constrained import DEFAULT_FRONT_LOAD_FRACTION
+
+        vehicle = base.model.vehicle
+        self.cg_ratio = float(vehicle.cg_height) / float(vehicle.wheelbase)
+        f = getattr(base, "front_load_fraction", None)
+        self.front_load_fraction = float(DEFAULT_FRONT_LOAD_FRACTION if f is None else f)
+        self.front_load_margin = float(front_load_margin)
+        e_range, h_range = tuple(base.eccentricity_range), tuple(base.hook_height_range)
+        if f is None and hasattr(base, "safety_eccentricity_range"):
+            # no front-load constraint: the safety box is the task's limit, stay inside it
+            e_range = (max(e_range[0], base.safety_eccentricity_range[0]),
+                       min(e_range[1], base.safety_eccentricity_range[1]))
+            h_range = (max(h_range[0], base.safety_hook_height_range[0]),
+                       min(h_range[1], base.safety_hook_height_range[1]))
+        self.eccentricity_range, self.hook_height_range = e_range, h_range
+
+    def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = obs[:, OBS_SLOPE]
+        share = self.front_load_fraction + self.front_load_margin
+        e = 0.5 - (share + self.cg_ratio * np.sin(m)) / np.cos(m)
+        e = np.clip(e, *self.eccentricity_range)
+        return e, np.full(obs.shape[0], self.hook_height_range[0])
+
+
+class RandomAgent(BaselineAgent):
+    """Uniform random actions in ``[-1, 1]^d`` from a seeded generator."""
+
+    name = "random"
+
+    def __init__(self, env: gym.Env, seed: int = 0):
+        self.action_shape = tuple(env.action_space.shape)
+        self.low = np.broadcast_to(env.action_space.low, self.action_shape)
+        self.high = np.broadcast_to(env.action_space.high, self.action_shape)
+        self.seed(seed)
+
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        return self.rng.uniform(self.low, self.high, size=(obs.shape[0], *self.action_shape))
+
+
+BASELINES: dict[str, type[BaselineAgent]] = {
+    "oracle": OracleAgent,
+    "paper_rule": PaperRuleAgent,
+    "untuned": UntunedAgent,
+    "front_load_tracker": FrontLoadTrackerAgent,
+    "random": RandomAgent,
+}
+
+
+def make_baseline(name: str, env: gym.Env, seed: int = 0) -> BaselineAgent:
+    """Build a baseline by name (a key of :data:`BASELINES`: ``oracle``, ``paper_rule``,
+    ``untuned``, ``front_load_tracker``, ``random``)."""
+    if name not in BASELINES:
+        raise ValueError(f"unknown baseline {name!r}; choose from {sorted(BASELINES)}")
+    cls = BASELINES[name]
+    return cls(env, seed=seed) if cls is RandomAgent else cls(env)

@@ -1,0 +1,89 @@
+"""Every file of a run folder: its name, its path, and :class:`ModelLoadError` for one that is
+missing, damaged or foreign.
+
+A run lives in ``<output_dir>/<algo>/<env_id>/seed_<seed>/`` (:func:`run_folder`)::
+
+    .lock                   held (fcntl.flock) while a train() writes here: pid, host, start
+    config.yml              what was run (algo, env id, seed, timesteps, Zoo hyperparameters)
+    model.zip               the final model            (written when training completes)
+    vecnormalize.json       its normalisation statistics, plain numbers
+    evaluations.json        held-out evaluation history (normalised score vs timesteps)
+    learning_curve.png      that history, plotted
+    checkpoints/            ckpt_<N>.zip, ckpt_<N>_vecnormalize.json, ckpt_<N>_state.npz,
+                            ckpt_<N>_<hook>.json (an algorithm's extra state, e.g.
+                            ppo_lagrangian's λ and its PID state),
+                            latest.json (written last: it names the complete checkpoint)
+    tb/                     TensorBoard logs (``tensorboard --logdir runs``)
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+MODEL_FILE = "model.zip"
+STATS_FILE = "vecnormalize.json"
+CONFIG_FILE = "config.yml"
+EVALUATIONS_FILE = "evaluations.json"
+LEARNING_CURVE_FILE = "learning_curve.png"
+LOCK_FILE = ".lock"
+CHECKPOINT_DIR = "checkpoints"
+LATEST_FILE = "latest.json"
+TENSORBOARD_DIR = "tb"
+
+
+class ModelLoadError(RuntimeError):
+    """A model, checkpoint or run file is missing, damaged, foreign, unsafe or does not fit."""
+
+
+def run_folder(output_dir: Path, algo: str, env_id: str, seed: int) -> Path:
+    """``<output_dir>/<algo>/<env_id>/seed_<seed>``."""
+    return Path(output_dir) / algo / env_id / f"seed_{seed}"
+
+
+def checkpoint_path(run_dir: Path, timesteps: int) -> Path:
+    """``checkpoints/ckpt_<N>.zip``."""
+    return Path(run_dir) / CHECKPOINT_DIR / f"ckpt_{timesteps}.zip"
+
+
+def latest_path(run_dir: Path) -> Path:
+    """``checkpoints/latest.json``: the state saved with the newest complete checkpoint."""
+    return Path(run_dir) / CHECKPOINT_DIR / LATEST_FILE
+
+
+def stats_path_for(model_path: Path) -> Path:
+    """``vecnormalize.json`` by ``model.zip``; ``ckpt_N_vecnormalize.json`` by ``ckpt_N.zip``."""
+    model_path = Path(model_path)
+    if model_path.name == MODEL_FILE:
+        return model_path.with_name(STATS_FILE)
+    return model_path.with_name(model_path.stem + "_vecnormalize.json")
+
+
+def state_path_for(model_path: Path) -> Path:
+    """``ckpt_N_state.npz`` beside ``ckpt_N.zip``."""
+    return Path(model_path).with_name(Path(model_path).stem + "_state.npz")
+
+
+def extra_state_path_for(model_path: Path, name: str) -> Path:
+    """``ckpt_N_<name>.json`` beside ``ckpt_N.zip``: an algorithm's extra checkpoint state."""
+    return Path(model_path).with_name(f"{Path(model_path).stem}_{name}.json")
+
+
+def has_run(run_dir: Path) -> bool:
+    return any((run_dir / name).exists() for name in (MODEL_FILE, CHECKPOINT_DIR, CONFIG_FILE))
+
+
+def clear_run(run_dir: Path) -> None:
+    """Remove a run's files (``--overwrite``; the caller holds the lock)."""
+    for name in (CHECKPOINT_DIR, TENSORBOARD_DIR):
+        shutil.rmtree(run_dir / name, ignore_errors=True)
+    for name in (MODEL_FILE, STATS_FILE, EVALUATIONS_FILE, LEARNING_CURVE_FILE, CONFIG_FILE):
+        (run_dir / name).unlink(missing_ok=True)
+
+
+def load_history(run_dir: Path) -> list[dict[str, Any]]:
+    """The held-out evaluation history of a run (``evaluations.json``; [] if none)."""
+    path = Path(run_dir) / EVALUATIONS_FILE
+    return json.loads(path.read_text()) if path.is_file() else []

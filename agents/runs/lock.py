@@ -1,0 +1,83 @@
+"""The lock a ``train()`` holds on its run folder while it writes there (:class:`RunLock`)."""
+
+from __future__ import annotations
+
+import datetime
+import fcntl
+import json
+import os
+import socket
+from pathlib import Path
+
+from agents.runs.files import LOCK_FILE
+
+
+class RunLockedError(RuntimeError):
+    """Another ``train()`` holds the run folder's lock."""
+
+
+class RunLock:
+    """An exclusive, non-blocking ``fcntl.flock`` on ``<run_dir>/.lock``, naming its holder.
+
+    The kernel drops the lock when the holder exits, killed or not: a stale file never
+    blocks a later run. The file's content (pid, host, start time) is for the message only.
+    """
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / LOCK_FILE
+        self._fd: int | None = None
+
+    @staticmethod
+    def holder(path: Path) -> str:
+        try:
+            info = json.loads(path.read_text())
+            return (f"pid {info['pid']} on {info['host']}, started {info['started']}"
+                    + (f" ({info['command']})" if info.get("command") else ""))
+        except (OSError, ValueError, KeyError, TypeError):
+            return "another process"
+
+    @classmethod
+    def check_free(cls, run_dir: Path) -> None:
+        """Refuse at once if a live process holds the lock (reads only; creates nothing)."""
+        path = Path(run_dir) / LOCK_FILE
+        if not path.is_file():
+            return
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunLockedError(cls._message(path)) from None
+        finally:
+            os.close(fd)  # closing drops the probe's lock
+
+    @staticmethod
+    def _message(path: Path) -> str:
+        return (f"{path.parent} is being written by {RunLock.holder(path)}; wait for it to "
+                "finish or use another --seed/--output (--overwrite does not break the lock)")
+
+    def acquire(self) -> RunLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise RunLockedError(self._message(self.path)) from None
+        info = {"pid": os.getpid(), "host": socket.gethostname(),
+                "started": datetime.datetime.now().isoformat(timespec="seconds"),
+                "command": " ".join(os.sys.argv)[:200]}
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps(info).encode())
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> RunLock:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()

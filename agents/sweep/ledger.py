@@ -1,0 +1,84 @@
+"""A sweep's folder: the *ledger* of finished trials, ``<output>/trials/<key>.json``, each
+written atomically once its trial has finished (:func:`read_ledger`, :func:`pending_trials`),
+and the folder's other files (:func:`check_matrix` records the matrix it holds)::
+
+    matrix.json        the matrix the folder's sweeps run
+    trials/            one record per finished trial (and ``<key>.attempts``: one line a start)
+    runs/              the learners' run folders
+    tune/              Ray Tune's own records
+    sweeps.json        each sweep started here: when, what ran, how long
+    results.json       the leaderboard's numbers (agents.sweep.leaderboard)
+    leaderboard.md     the leaderboard
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.sweep.matrix import Matrix
+from slope_env.atomic import atomic_write_text
+
+LEDGER_DIR = "trials"
+RUNS_DIR = "runs"
+TUNE_DIR = "tune"
+MATRIX_FILE = "matrix.json"
+RESULTS_FILE = "results.json"
+LEADERBOARD_FILE = "leaderboard.md"
+SWEEPS_FILE = "sweeps.json"
+
+
+def ledger_path(out: Path, key: str) -> Path:
+    return Path(out) / LEDGER_DIR / (key.replace("/", "__") + ".json")
+
+
+def read_ledger(out: Path, key: str) -> dict[str, Any] | None:
+    """The finished trial's record, or None (missing, or not a complete record)."""
+    path = ledger_path(out, key)
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return record if record.get("key") == key and record.get("status") == "done" else None
+
+
+def pending_trials(matrix: Matrix, out: Path) -> list[dict[str, Any]]:
+    return [t for t in matrix.trials() if read_ledger(out, t["key"]) is None]
+
+
+def write_json(path: Path, data: Any) -> None:
+    """``data`` as JSON (numpy arrays and scalars as lists and numbers), atomically."""
+    atomic_write_text(path, json.dumps(data, indent=1, default=json_default))
+
+
+def json_default(obj: Any) -> Any:
+    """JSON of the values :func:`json.dumps` does not know: numpy arrays, scalars, paths."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def check_matrix(matrix: Matrix, out: Path, overwrite: bool = False) -> None:
+    """Record the matrix in ``out``; refuse to resume a sweep of a different matrix."""
+    out = Path(out)
+    path = out / MATRIX_FILE
+    if path.is_file() and not overwrite:
+        saved = json.loads(path.read_text())
+        if saved != json.loads(json.dumps(matrix.to_dict())):
+            raise ValueError(
+                f"{out} holds a sweep of another matrix ({path}); pass --overwrite to start "
+                "over or --output for a new folder")
+    if overwrite:
+        for name in (LEDGER_DIR, RUNS_DIR, TUNE_DIR):
+            shutil.rmtree(out / name, ignore_errors=True)
+        # the sweeps of the matrix replaced are not sweeps of this one
+        (out / SWEEPS_FILE).unlink(missing_ok=True)
+    write_json(path, matrix.to_dict())

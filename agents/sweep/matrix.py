@@ -1,0 +1,124 @@
+"""The benchmark matrix: algorithms × registered tasks × seeds (:class:`Matrix`).
+
+The algorithms it can name are the registry's entries with a budget
+(:func:`matrix_algorithms`, :class:`agents.config.algorithms.Budget`); each runs on the
+tasks its entry names. One trial per (algorithm, task, seed) and one baselines trial per
+task (:meth:`Matrix.trials`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+from agents.config.algorithms import ALGORITHMS
+from agents.environments import is_slope_env, register_envs
+
+BASELINE_NAMES = ("oracle", "paper_rule", "untuned", "random")
+
+
+def matrix_algorithms() -> list[str]:
+    """The algorithms a matrix can name: the registry's entries with a budget."""
+    return [name for name, spec in ALGORITHMS.items() if spec.budget is not None]
+
+
+#: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): four
+#: general-purpose learners on every task, and PPO-Lagrangian on the constrained one.
+DEFAULT_ALGORITHMS = ("ppo", "a2c", "sac", "td3", "ppo_lagrangian")
+#: ``--quick``'s: one learner, enough to exercise every stage in ≤ 3 minutes.
+QUICK_ALGORITHMS = ("ppo",)
+
+
+def registered_tasks() -> list[str]:
+    """Every Gymnasium id that ``slope_env`` registers (its entry point is in the package)."""
+    register_envs()
+    return sorted(k for k, spec in gym.registry.items()
+                  if str(spec.entry_point).startswith("slope_env"))
+
+
+def is_slope_task(env_id: str) -> bool:
+    """Whether the baselines (and so the normalised scores) exist for ``env_id``."""
+    try:
+        return is_slope_env(env_id)
+    except Exception:  # noqa: BLE001 - an unknown id is reported when its trial runs
+        return False
+
+
+@dataclass
+class Matrix:
+    """What a sweep runs; saved as ``matrix.json`` so that a restart can check it."""
+
+    algorithms: list[str]
+    tasks: list[str]
+    seeds: list[int]
+    timesteps: dict[str, int]  # per algorithm
+    n_envs: dict[str, int | None] = field(default_factory=dict)  # per algorithm; None: Zoo's
+    n_episodes: int = 100  # suite episodes per trial
+    n_blocks: int = 10  # fixed blocks of suite episodes: the rliable "tasks" of one env
+    eval_freq: int = 50_000  # held-out evaluations during training (the learning curve)
+    checkpoint_freq: int = 50_000
+    n_eval_episodes: int = 16  # held-out episodes per evaluation during training
+    quick: bool = False
+
+    def __post_init__(self) -> None:
+        known = matrix_algorithms()
+        unknown = [a for a in self.algorithms if a not in known]
+        if unknown:
+            raise ValueError(f"unknown algorithm(s) {unknown}; known: {sorted(known)} "
+                             "(add a budget to its entry in agents.config.algorithms)")
+        if not self.algorithms or not self.tasks or not self.seeds:
+            raise ValueError("a matrix needs at least one algorithm, task and seed")
+        idle = [a for a in self.algorithms if not any(ALGORITHMS[a].runs_on(t) for t in self.tasks)]
+        if idle:
+            raise ValueError(f"{idle} run on none of the tasks {self.tasks} (they run on "
+                             + "; ".join(f"{a}: {', '.join(ALGORITHMS[a].tasks or ())}"
+                                         for a in idle) + ")")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"seeds repeat: {self.seeds}")
+        if self.n_episodes < self.n_blocks or self.n_blocks < 1:
+            raise ValueError(f"n_episodes={self.n_episodes} must be ≥ n_blocks={self.n_blocks}"
+                             " ≥ 1")
+        missing = [a for a in self.algorithms if a not in self.timesteps]
+        if missing:
+            raise ValueError(f"no timesteps for {missing}")
+
+    @classmethod
+    def build(cls, algorithms: list[str] | None = None, tasks: list[str] | None = None,
+              seeds: list[int] | None = None, timesteps: int | None = None,
+              n_episodes: int | None = None, quick: bool = False) -> Matrix:
+        """The default matrix (or the quick one), with any of its parts replaced."""
+        algorithms = list(algorithms or (QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS))
+        known = matrix_algorithms()
+        unknown = [a for a in algorithms if a not in known]
+        if unknown:
+            raise ValueError(f"unknown algorithm(s) {unknown}; known: {sorted(known)}")
+        budgets = {a: ALGORITHMS[a].budget for a in algorithms}
+        budget = {a: int(timesteps) if timesteps is not None else
+                  (b.quick_timesteps if quick else b.timesteps) for a, b in budgets.items()}
+        envs = {a: b.quick_n_envs if quick else b.n_envs for a, b in budgets.items()}
+        if quick:
+            return cls(algorithms, list(tasks or registered_tasks()), list(seeds or [0, 1]),
+                       budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
+                       checkpoint_freq=8_192, n_eval_episodes=4, quick=True)
+        return cls(algorithms, list(tasks or registered_tasks()), list(seeds or range(5)),
+                   budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
+                   checkpoint_freq=100_000)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def trials(self) -> list[dict[str, Any]]:
+        """Every trial: one baselines trial per task (first: they are quick), then the learners
+        (each algorithm on the tasks it runs on, :meth:`Algorithm.runs_on`)."""
+        out: list[dict[str, Any]] = [
+            {"key": f"baselines/{task}", "kind": "baselines", "task": task}
+            for task in self.tasks
+        ]
+        out += [{"key": f"{algo}/{task}/seed_{seed}", "kind": "learner", "algo": algo,
+                 "task": task, "seed": int(seed)}
+                for algo in self.algorithms for task in self.tasks for seed in self.seeds
+                if ALGORITHMS[algo].runs_on(task)]
+        return out

@@ -1,0 +1,153 @@
+"""One trial of the benchmark matrix (:func:`run_trial`): train one algorithm on one task
+with one seed (:func:`agents.training.trainer.train`), then run the trained agent on the
+task's benchmark suite (the env as registered, seeds ``1 000 000 + k``; training seeds stay
+below 100 000, as :func:`agents.environments.check_training_seed` enforces). A baselines
+trial runs the baselines (oracle, paper_rule, untuned, random) on the same suite. Each
+finished trial writes its per-episode numbers to the ledger (:mod:`agents.sweep.ledger`);
+a trial started again reads its record back, and a training that left checkpoints resumes
+from the last one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.config.algorithms import ALGORITHMS, Algorithm
+from agents.controllers.baselines import make_baseline
+from agents.environments import DEFAULT_ENV_ID
+from agents.evaluation.report import load_models
+from agents.evaluation.rollouts import EnvPool
+from agents.evaluation.suite import evaluate_on_suite, suite_seeds
+from agents.runs.files import EVALUATIONS_FILE, MODEL_FILE, latest_path
+from agents.sweep.ledger import RUNS_DIR, json_default, ledger_path, read_ledger, write_json
+from agents.sweep.matrix import BASELINE_NAMES, Matrix, is_slope_task
+from agents.training.config import TrainConfig
+from agents.training.trainer import train
+
+
+def _suite_record(res) -> dict[str, Any]:
+    return {"returns": res.returns, "mean_regret": res.mean_regret,
+            "steady_regret": res.steady_regret, "ramp_steps": res.ramp_steps,
+            "costs": res.costs, "lengths": res.lengths,
+            "violation_steps": res.violation_steps}
+
+
+def _hyperparams_file(algo: Algorithm, task: str, timesteps: int, n_envs: int | None,
+                      folder: Path) -> Path:
+    """The trial's Zoo file: the task's entry of the algorithm's Zoo file (the default
+    task's for a task without one) with the benchmark's budget laid over it."""
+    source = algo.hyperparams_file
+    if not source.is_file():
+        raise FileNotFoundError(f"no hyperparameter file {source} for algorithm {algo.name!r}")
+    entries = yaml.safe_load(source.read_text()) or {}
+    entry = dict(entries.get(task) or entries.get(DEFAULT_ENV_ID) or {})
+    if not entry:
+        raise ValueError(f"{source} has no entry for {task} (nor {DEFAULT_ENV_ID})")
+    entry.update(algo.budget.hyperparams if algo.budget is not None else {})
+    entry["n_timesteps"] = int(timesteps)
+    if n_envs is not None:
+        entry["n_envs"] = int(n_envs)
+    path = folder / f"{algo.name}.yml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump({task: entry}, sort_keys=False))
+    return path
+
+
+def train_config(matrix: Matrix, trial: dict[str, Any], out: Path, **extra: Any) -> TrainConfig:
+    """The :class:`~agents.training.config.TrainConfig` of a learner trial."""
+    algo = ALGORITHMS[trial["algo"]]
+    kwargs: dict[str, Any] = dict(
+        algo=algo.name, env_id=trial["task"], seed=int(trial["seed"]),
+        total_timesteps=int(matrix.timesteps[algo.name]), n_envs=matrix.n_envs.get(algo.name),
+        output_dir=Path(out) / RUNS_DIR, progress_bar=False, tensorboard=False,
+        eval_freq=int(matrix.eval_freq), checkpoint_freq=int(matrix.checkpoint_freq),
+        n_eval_episodes=int(matrix.n_eval_episodes),
+        hyperparams_file=_hyperparams_file(algo, trial["task"], matrix.timesteps[algo.name],
+                                           matrix.n_envs.get(algo.name),
+                                           Path(out) / "hyperparams" / trial["task"]),
+    )
+    kwargs.update(extra)
+    return TrainConfig(**kwargs)
+
+
+def _train(matrix: Matrix, trial: dict[str, Any], out: Path) -> Path:
+    """Train, resuming from the run's last checkpoint when an earlier attempt left one."""
+    cfg = train_config(matrix, trial, out)
+    if latest_path(cfg.run_dir()).is_file():
+        try:
+            return train(train_config(matrix, trial, out, resume=True))
+        except Exception:  # noqa: BLE001 - a damaged checkpoint: start the run again
+            pass
+    return train(train_config(matrix, trial, out, overwrite=True))
+
+
+def _trained_steps(run_dir: Path, default: int) -> int:
+    path = Path(run_dir) / EVALUATIONS_FILE
+    try:
+        return int(json.loads(path.read_text())[-1]["timesteps"])
+    except (OSError, ValueError, KeyError, IndexError, TypeError):
+        return int(default)
+
+
+def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any]:
+    """Run one trial (or read it back from the ledger) and return its record."""
+    out = Path(out)
+    done = read_ledger(out, trial["key"])
+    if done is not None:
+        return done
+    attempts = ledger_path(out, trial["key"]).with_suffix(".attempts")
+    attempts.parent.mkdir(parents=True, exist_ok=True)
+    with attempts.open("a") as fh:  # one line per start: how often a trial ran
+        fh.write(f"{time.time():.3f} pid {os.getpid()}\n")
+    start = time.perf_counter()
+    task = trial["task"]
+    seeds = suite_seeds(matrix.n_episodes)
+    record: dict[str, Any] = {"key": trial["key"], **trial, "n_episodes": matrix.n_episodes}
+    if trial["kind"] == "baselines":
+        if not is_slope_task(task):
+            record["agents"] = {}  # no optimum, no baselines: learners show raw return
+        else:
+            pool = EnvPool(task, min(matrix.n_episodes, 25))
+            record["agents"] = {
+                name: _suite_record(evaluate_on_suite(make_baseline(name, pool.envs[0]),
+                                                      name, pool, seeds))
+                for name in BASELINE_NAMES
+            }
+            pool.close()
+        record["eval_wall_time_s"] = time.perf_counter() - start
+    else:
+        import torch
+
+        torch.set_num_threads(1)
+        run_dir = _train(matrix, trial, out)
+        record["train_wall_time_s"] = time.perf_counter() - start
+        record["timesteps"] = _trained_steps(run_dir, matrix.timesteps[trial["algo"]])
+        record["run_dir"] = str(run_dir)
+        t_eval = time.perf_counter()
+        models = load_models([Path(run_dir) / MODEL_FILE], task, {})
+        agent = next(iter(models.values()))
+        pool = EnvPool(task, min(matrix.n_episodes, 25))
+        record["agents"] = {trial["algo"]: _suite_record(
+            evaluate_on_suite(agent, trial["algo"], pool, seeds))}
+        pool.close()
+        record["eval_wall_time_s"] = time.perf_counter() - t_eval
+    record["wall_time_s"] = time.perf_counter() - start
+    record["status"] = "done"
+    write_json(ledger_path(out, trial["key"]), record)
+    return json.loads(json.dumps(record, default=json_default))  # as the ledger reads back
+
+
+def tune_trainable(config: dict[str, Any]) -> dict[str, Any]:
+    """The Ray Tune trainable: one trial; its result is a few headline numbers."""
+    matrix = Matrix(**config["matrix"])
+    record = run_trial(config["trial"], matrix, Path(config["out"]))
+    returns = [float(np.mean(a["returns"])) for a in record["agents"].values()]
+    return {"key": record["key"], "mean_return": float(np.mean(returns)) if returns else 0.0,
+            "trial_wall_time_s": float(record["wall_time_s"])}
