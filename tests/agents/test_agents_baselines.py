@@ -14,7 +14,7 @@ from agents.controllers.baselines import (
 )
 from agents.environments import make_env
 from agents.evaluation.policy_map import policy_map
-from agents.evaluation.report import Benchmark, run_benchmark
+from agents.evaluation.report import ACCEPTANCE, Benchmark, run_benchmark
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import evaluate_on_suite, suite_seeds
 from slope_env.model.optima import optimum_at_slip
@@ -67,7 +67,7 @@ def test_oracle_settles_at_the_optimum(env, map_pool):
     map: the oracle passes the acceptance it sets for PPO."""
     oracle = OracleAgent(env)
     pm = policy_map(oracle, map_pool, settle_steps=40)
-    assert pm.passes()
+    assert ACCEPTANCE.judge(pm)["passes"]
     np.testing.assert_allclose(pm.eccentricity, pm.e_opt, atol=1e-6)
     np.testing.assert_allclose(pm.hook_height, pm.H_opt, atol=1e-3)
     np.testing.assert_allclose(pm.tractive_effort, pm.T_D_opt, atol=1e-3)
