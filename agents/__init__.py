@@ -20,17 +20,9 @@ its ledger, the leaderboard), ``environments.py`` (env construction, seed ranges
 ``datasets.py`` (Minari datasets); docs/architecture.md maps them.
 """
 
-from agents.controllers.custom import FunctionAgent
-from agents.evaluation.report import Benchmark, run_benchmark
-from agents.runs.loading import load_trained_agent
-from agents.training.config import TrainConfig
-from agents.training.trainer import train
-
-__all__ = [
-    "Benchmark",
-    "FunctionAgent",
-    "TrainConfig",
-    "load_trained_agent",
-    "run_benchmark",
-    "train",
-]
+from agents.controllers.custom import FunctionAgent as FunctionAgent
+from agents.evaluation.report import Benchmark as Benchmark
+from agents.evaluation.report import run_benchmark as run_benchmark
+from agents.runs.loading import load_trained_agent as load_trained_agent
+from agents.training.config import TrainConfig as TrainConfig
+from agents.training.trainer import train as train

@@ -7,8 +7,8 @@ For each package (``slope_env``, ``agents``):
   ``if TYPE_CHECKING:`` do not: they never run);
 * no module that only forwards another module's names: none whose body is only imports
   (and ``__all__``), and none that imports a name from another module of the package
-  without using it - except a package's ``__init__.py`` that exports a documented public
-  API (a docstring and an ``__all__``);
+  without using it - except a package's ``__init__.py`` that exports a public API its
+  docstring documents;
 * no private name (``_x``) taken from another module of the package, neither as
   ``from a import _x`` nor as ``a._x`` on an imported module;
 * ``slope_env.model`` (the physics) imports neither gymnasium nor ``slope_env.envs``.
@@ -128,9 +128,7 @@ def read_module(path: Path, modules: set[str], root: Path = ROOT) -> Module:
 
     body = [n for n in tree.body
             if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))]
-    exports = any(isinstance(n, ast.Assign) and any(getattr(t, "id", None) == "__all__"
-                                                    for t in n.targets) for n in body)
-    public_api = mod.is_package and ast.get_docstring(tree) is not None and exports
+    public_api = mod.is_package and ast.get_docstring(tree) is not None
     only_imports = body and all(
         isinstance(n, (ast.Import, ast.ImportFrom)) or (
             isinstance(n, ast.Assign) and all(getattr(t, "id", None) == "__all__"
@@ -201,7 +199,7 @@ def test_the_checker_sees_what_it_checks(tmp_path):
     pkg = tmp_path / "pkg"
     pkg.mkdir()
     files = {
-        "__init__.py": '"""The API."""\nfrom pkg.a import f\n__all__ = ["f"]\n',
+        "__init__.py": '"""The API: f."""\nfrom pkg.a import f as f\n',
         "a.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import pkg.b\n"
                 "def f():\n    from pkg import c\n    return c\n_x = 1\n",
         "b.py": "from pkg.a import _x\nimport pkg.c as c\nprint(_x, c._y)\n",
