@@ -113,8 +113,8 @@ def make_training_env(
     ``DummyVecEnv`` of ``gymnasium.make`` envs. Both seed copy ``i`` with ``seed + i``.
     ``info_keys``: the per-copy ``info`` entries a SlopeTraction adapter builds (none by
     default: PPO needs none; PPO-Lagrangian needs ``["cost"]``). ``wrap`` is applied
-    before ``VecNormalize`` (e.g. ``agents.lagrangian.LagrangianRewardWrapper``, which
-    must see the raw reward and cost).
+    before ``VecNormalize`` (e.g. ``agents.training.lagrangian.LagrangianRewardWrapper``,
+    which must see the raw reward and cost).
     """
     register_envs()
     venv: VecEnv

@@ -329,8 +329,8 @@ def read_train_state(path: Path) -> dict[str, Any]:
     """Read and check a ``ckpt_N_state.npz`` (``allow_pickle=False``)."""
     if not path.is_file():
         raise ModelLoadError(
-            f"{path} is missing: the checkpoint is incomplete or from an older version "
-            "(which kept no rollout state); start over with --overwrite"
+            f"{path} is missing: the checkpoint is incomplete (it keeps no rollout state); "
+            "start over with --overwrite"
         )
     try:
         with np.load(path, allow_pickle=False) as npz:

@@ -206,7 +206,7 @@ def test_front_load_tracker_is_statics_on_the_measured_slope(stable_env):
 
 
 def test_training_env_for_ppo_lagrangian_on_stable():
-    """What train.py's PPO-Lagrangian needs from agents.envs: the cost in the per-copy info,
+    """What train.py's PPO-Lagrangian needs from agents.environments: the cost in the per-copy info,
     the Lagrangian wrapper before VecNormalize, and the limit scaled to the 20-step
     training episodes."""
     from agents.environments import make_training_env, training_env_kwargs

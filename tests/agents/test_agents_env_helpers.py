@@ -1,4 +1,4 @@
-"""agents.envs helpers read the env they are given (issue 9: no ignored argument, no 5880 N)."""
+"""agents.environments helpers read the env they are given (no ignored argument, no 5880 N)."""
 
 from __future__ import annotations
 

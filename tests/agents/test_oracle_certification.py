@@ -1,6 +1,6 @@
 """Certification of every registered task's oracle (issue 10, item 1).
 
-On the same seeded suite (``agents.report.run_benchmark``, few short episodes so it stays
+On the same seeded suite (``agents.evaluation.report.run_benchmark``, few short episodes so it stays
 fast) per registered id: the oracle's per-step regret is never below -REGRET_TOL, its
 return is at least every other baseline's and no baseline's normalised score is above 1
 by more than its bootstrap CI; the set-point baselines (oracle, paper_rule, untuned)

@@ -1,7 +1,7 @@
 # RecurrentPPO (sb3-contrib: pip install -e ".[contrib]") in RL Baselines3 Zoo format.
-# `python train.py --algo recurrent_ppo`. The previous PPO recipe (Tanh, gamma 0.2, 10
-# epochs) with an LSTM policy; the task is Markov in (slope reading, slip, e, H), so the
-# LSTM is a test of the machinery (state and episode starts carried in evaluation) more
+# `python train.py --algo recurrent_ppo`. A PPO recipe (Tanh, gamma 0.2, 10 epochs; not
+# ppo.yml's ReLU recipe) with an LSTM policy; the task is Markov in (slope reading, slip,
+# e, H), so the LSTM is a test of the machinery (state and episode starts carried in evaluation) more
 # than a gain. Measured on seed 0 (docs/agents.md, "Other algorithms"): normalised score
 # 0.9907, gain over the paper's rule 0.820, in 82 s of CPU; not tuned further.
 SlopeTraction-v0: &slope_traction
