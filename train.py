@@ -10,8 +10,8 @@ agents/config/zoo/ppo.yml).
 
 Writes runs/<algo>/<env>/seed_<s>/{model.zip, vecnormalize.json, config.yml,
 evaluations.json, learning_curve.png, checkpoints/, tb/}; a run folder is locked while it
-is written. The flags are the fields of agents.training.config.TrainConfig; the logic lives
-in agents.training.trainer.
+is written. The flags are the fields of agents.training.train_config.TrainConfig; the logic
+lives in agents.training.trainer.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from agents.config.expressions import HyperparamsError
 from agents.environments import parse_env_kwargs
 from agents.runs.files import ModelLoadError, load_history
 from agents.runs.lock import RunLockedError
-from agents.training.config import TrainConfig, config_argument_parser
+from agents.training.train_config import TrainConfig, config_argument_parser
 from agents.training.trainer import RunExistsError, RunFinished, train
 
 

@@ -24,5 +24,5 @@ from agents.controllers.custom import FunctionAgent as FunctionAgent
 from agents.evaluation.report import Benchmark as Benchmark
 from agents.evaluation.report import run_benchmark as run_benchmark
 from agents.runs.loading import load_trained_agent as load_trained_agent
-from agents.training.config import TrainConfig as TrainConfig
+from agents.training.train_config import TrainConfig as TrainConfig
 from agents.training.trainer import train as train

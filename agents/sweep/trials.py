@@ -28,7 +28,7 @@ from agents.evaluation.suite import evaluate_on_suite, suite_seeds
 from agents.runs.files import EVALUATIONS_FILE, MODEL_FILE, latest_path
 from agents.sweep.ledger import RUNS_DIR, json_default, ledger_path, read_ledger, write_json
 from agents.sweep.matrix import BASELINE_NAMES, Matrix, is_slope_task
-from agents.training.config import TrainConfig
+from agents.training.train_config import TrainConfig
 from agents.training.trainer import train
 
 
@@ -61,7 +61,7 @@ def _hyperparams_file(algo: Algorithm, task: str, timesteps: int, n_envs: int | 
 
 
 def train_config(matrix: Matrix, trial: dict[str, Any], out: Path, **extra: Any) -> TrainConfig:
-    """The :class:`~agents.training.config.TrainConfig` of a learner trial."""
+    """The :class:`~agents.training.train_config.TrainConfig` of a learner trial."""
     algo = ALGORITHMS[trial["algo"]]
     kwargs: dict[str, Any] = dict(
         algo=algo.name, env_id=trial["task"], seed=int(trial["seed"]),

@@ -65,8 +65,8 @@ from agents.training.checkpoints import (
     read_train_state,
     restore_train_state,
 )
-from agents.training.config import TrainConfig
 from agents.training.hooks import TrainingHooks
+from agents.training.train_config import TrainConfig
 from slope_env.atomic import atomic_write, atomic_write_text
 
 

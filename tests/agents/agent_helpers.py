@@ -25,7 +25,7 @@ Pendulum-v1:
 
 
 def pendulum_config(output: Path, hyperparams: Path, **kw):
-    from agents.training.config import TrainConfig
+    from agents.training.train_config import TrainConfig
 
     defaults = dict(env_id="Pendulum-v1", output_dir=output, hyperparams_file=hyperparams,
                     eval_freq=1024, n_eval_episodes=2, checkpoint_freq=1024,

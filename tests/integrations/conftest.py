@@ -22,7 +22,7 @@ SlopeTraction-v0:
 @pytest.fixture(scope="session")
 def tiny_slope_run(tmp_path_factory) -> Path:
     """A completed 512-step PPO run on SlopeTraction-v0 (a run folder; do not modify it)."""
-    from agents.training.config import TrainConfig
+    from agents.training.train_config import TrainConfig
     from agents.training.trainer import train
 
     root = tmp_path_factory.mktemp("tiny_run")
