@@ -1,4 +1,4 @@
-"""agents.envs helpers read the env they are given (issue 9: no ignored argument, no 5880 N)."""
+"""agents.environments helpers read the env they are given (no ignored argument, no 5880 N)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import gymnasium as gym
 import pytest
 
 import slope_env  # noqa: F401
-from agents.envs import slope_range, vehicle_weight
+from agents.environments import slope_range, vehicle_weight
 from slope_env.model import PAPER_VEHICLE, TractionModel
 
 

@@ -1,6 +1,6 @@
 """Certification of every registered task's oracle (issue 10, item 1).
 
-On the same seeded suite (``agents.report.run_benchmark``, few short episodes so it stays
+On the same seeded suite (``agents.evaluation.report.run_benchmark``, few short episodes so it stays
 fast) per registered id: the oracle's per-step regret is never below -REGRET_TOL, its
 return is at least every other baseline's and no baseline's normalised score is above 1
 by more than its bootstrap CI; the set-point baselines (oracle, paper_rule, untuned)
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.report import ACCEPT_TD_GAP, Benchmark, run_benchmark
+from agents.evaluation.report import ACCEPTANCE, Benchmark, run_benchmark
 from slope_env.envs.registration import ENV_IDS
 
 #: Largest negative per-step regret allowed to the oracle [fraction of W]: on the
@@ -74,7 +74,7 @@ def test_oracle_passes_its_own_policy_map_acceptance(bench):
     env_id, out = bench
     pm = out["maps"]["oracle"]
     dev = out["report"]["agents"]["oracle"]["policy_map"]
-    assert dev["max_td_gap_frac_W"] <= ACCEPT_TD_GAP, (env_id, dev)
+    assert dev["max_td_gap_frac_W"] <= ACCEPTANCE.td_tol_near, (env_id, dev)
     f = ENV_IDS[env_id].get("front_load_fraction")
     if f is None:
         assert dev["passes"], (env_id, dev)
