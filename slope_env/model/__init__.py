@@ -50,7 +50,8 @@ from .parameters import (
     SoilParams,
     VehicleParams,
 )
-from .vehicle import InfeasibleStateError, TractionModel, VehicleState
+from .state import InfeasibleStateError, VehicleState
+from .vehicle import TractionModel
 
 __all__ = [
     "CALIBRATED", "LITERAL", "PAPER_FRONT_SOIL", "PAPER_REAR_SOIL", "PAPER_VEHICLE",

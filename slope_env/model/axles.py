@@ -28,15 +28,8 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from .parameters import ModelOptions, SoilParams, VehicleParams
-from .wheels import (
-    WheelForces,
-    compaction_resistance,
-    driven_wheel,
-    loading_modulus,
-    slip_sinkage,
-    speed_factor,
-    towed_wheel,
-)
+from .stresses import loading_modulus, speed_factor
+from .wheels import WheelForces, compaction_resistance, driven_wheel, slip_sinkage, towed_wheel
 
 __all__ = [
     "VehicleSystem", "Axle", "resultant_angle", "penetration_speed_factor", "rear_axle",

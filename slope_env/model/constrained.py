@@ -65,7 +65,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import elementwise
 
-from .vehicle import InfeasibleStateError, TractionModel
+from .state import InfeasibleStateError
+from .vehicle import TractionModel
 
 __all__ = [
     "DEFAULT_FRONT_LOAD_FRACTION",

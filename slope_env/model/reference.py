@@ -20,10 +20,10 @@ from scipy.optimize import brentq, fsolve
 
 from .axles import resultant_angle
 from .stresses import (
-    _contact,
-    _loading_stress,
-    _rebound_stress,
+    contact_state,
     loading_modulus,
+    loading_stress,
+    rebound_stress,
     slippage_driven,
     slippage_towed,
     speed_factor,
@@ -57,11 +57,11 @@ def _xi(model: TractionModel, soil, theta_f, peripheral, speed):
 
 def _normal_stress_fn(theta_f, soil, width, radius, xi, options):
     """σ(θ) as a scalar function, with σ_m and the exit angle θ_r."""
-    kl, ku, sm, tr = (float(x) for x in _contact(theta_f, soil, width, radius, xi, options))
+    kl, ku, sm, tr = (float(x) for x in contact_state(theta_f, soil, width, radius, xi, options))
 
     def sigma(t):
-        return float(_loading_stress(t, theta_f, xi, kl, soil.n, radius) if t >= 0
-                     else _rebound_stress(t, sm, ku, soil.n_r, radius))
+        return float(loading_stress(t, theta_f, xi, kl, soil.n, radius) if t >= 0
+                     else rebound_stress(t, sm, ku, soil.n_r, radius))
 
     return sigma, sm, tr
 

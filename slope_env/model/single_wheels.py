@@ -12,13 +12,8 @@ from .axles import VehicleSystem, front_axle, rear_axle, resultant_angle, static
 from .solver import batched_newton
 from .state import InfeasibleStateError
 from .steady_state import MAXITER
-from .wheels import (
-    compaction_resistance,
-    driven_wheel_stresses,
-    loading_modulus,
-    slip_sinkage,
-    towed_wheel_stresses,
-)
+from .stresses import driven_wheel_stresses, loading_modulus, towed_wheel_stresses
+from .wheels import compaction_resistance, slip_sinkage
 
 __all__ = ["rear_wheel_alone", "front_wheel_alone"]
 

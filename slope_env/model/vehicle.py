@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 
-from .axles import resultant_angle
 from .parameters import (
     CALIBRATED,
     PAPER_FRONT_SOIL,
@@ -32,10 +31,10 @@ from .parameters import (
 )
 from .predictor import Predictor, predictor_for
 from .single_wheels import front_wheel_alone, rear_wheel_alone
-from .state import InfeasibleStateError, VehicleState
+from .state import VehicleState
 from .steady_state import CHUNK_SIZE, MAXITER, TOL, solve_nodes, solve_steady_state
 
-__all__ = ["TractionModel", "VehicleState", "InfeasibleStateError", "resultant_angle"]
+__all__ = ["TractionModel"]
 
 
 class TractionModel:
@@ -113,8 +112,9 @@ class TractionModel:
         slip_ratio : numeric
             rear slip ratio i_rd [-], in (0, 1), eq (1)
         on_infeasible : {"raise", "flag"}, default "raise"
-            ``"raise"``: raise :class:`InfeasibleStateError` naming the first operating
-            point without a steady state (an axle load <= 0, or no convergence).
+            ``"raise"``: raise :class:`~slope_env.model.state.InfeasibleStateError`
+            naming the first operating point without a steady state (an axle load <= 0,
+            or no convergence).
             ``"flag"``: return it with ``feasible=False`` and NaN in its float fields.
         initial : VehicleState, optional
             a nearby solved state (broadcastable to the inputs) to start from (its

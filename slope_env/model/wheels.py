@@ -11,7 +11,7 @@ Every integral is a fixed-order Gauss–Legendre rule, vectorised over points an
 θ = −θ_r u², so the rules converge fast.
 
 Each axle carries two identical wheels: the factor 2 of eqs (10), (16)–(18). The
-stress laws themselves are in :mod:`slope_env.model.stresses` (re-exported here).
+stress laws themselves are in :mod:`slope_env.model.stresses`.
 """
 
 from __future__ import annotations
@@ -23,41 +23,22 @@ import numpy as np
 
 from .parameters import ModelOptions, SoilParams
 from .stresses import (
-    _contact,
-    _driven_slippage,
-    _loading_law,
-    _reverse_shear,
-    _shear,
-    _towed_peak,
-    _towed_slippage,
-    _unloading_law,
-    _unloading_shear,
-    driven_wheel_stresses,
+    contact_state,
+    loading_law,
     loading_modulus,
-    rebound_angle,
+    reverse_shear,
+    shear_law,
     slippage_driven,
+    slippage_driven_from_sines,
     slippage_towed,
-    speed_factor,
-    towed_wheel_stresses,
-    unloading_modulus,
+    slippage_towed_from_sines,
+    towed_shear_peak,
+    unloading_law,
+    unloading_shear,
 )
 
-__all__ = [
-    "WheelForces",
-    "gauss_legendre",
-    "speed_factor",
-    "loading_modulus",
-    "unloading_modulus",
-    "rebound_angle",
-    "slippage_driven",
-    "slippage_towed",
-    "driven_wheel",
-    "towed_wheel",
-    "compaction_resistance",
-    "slip_sinkage",
-    "driven_wheel_stresses",
-    "towed_wheel_stresses",
-]
+__all__ = ["WheelForces", "gauss_legendre", "driven_wheel", "towed_wheel",
+           "compaction_resistance", "slip_sinkage"]
 
 
 @lru_cache(maxsize=16)
@@ -182,7 +163,7 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
     """
     theta_f, slip_ratio, xi = _as_arrays(theta_f, slip_ratio, xi)
     n_q = options.quadrature_nodes
-    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
+    k_l, k_u, sigma_m, theta_r = contact_state(theta_f, soil, width, radius, xi, options)
 
     tf, sl, xn = theta_f[..., None], slip_ratio[..., None], xi[..., None]
     # one node array: [behind the bottom point | ahead of it]
@@ -190,11 +171,11 @@ def driven_wheel(theta_f, slip_ratio, soil: SoilParams, width: float, radius: fl
     th, wt = _segments(np.stack([-theta_r, np.zeros_like(theta_f), theta_f], axis=-1),
                        (n_b, n_q))
     sn, c = _sin_cos(th)
-    sigma = _loading_law(np.maximum(radius * (c - np.cos(tf)), 0.0), xn, k_l, soil.n)
-    sigma[..., :n_b] = _unloading_law(radius * (1.0 - c[..., :n_b]), sigma_m[..., None], k_u,
+    sigma = loading_law(np.maximum(radius * (c - np.cos(tf)), 0.0), xn, k_l, soil.n)
+    sigma[..., :n_b] = unloading_law(radius * (1.0 - c[..., :n_b]), sigma_m[..., None], k_u,
                                       soil.n_r)
-    j = _driven_slippage(th, sn, tf, np.sin(tf), sl, radius)                  # eq (8)
-    tau = _shear(soil.m_c + soil.m_f * sigma, j, soil.a)                      # eq (9)
+    j = slippage_driven_from_sines(th, sn, tf, np.sin(tf), sl, radius)                  # eq (8)
+    tau = shear_law(soil.m_c + soil.m_f * sigma, j, soil.a)                      # eq (9)
     j_exit = slippage_driven(-theta_r, theta_f, slip_ratio, radius)
     return _axle_forces(sigma, tau, c, sn, wt, width, radius, theta_f, theta_r, j_exit,
                         sigma_m)                                           # eq (10)
@@ -237,9 +218,9 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     if soil.k_0 <= 0:
         raise ValueError("k_0: the towed wheel needs the shear unloading modulus k_0 > 0")
     n_q = options.quadrature_nodes
-    k_l, k_u, sigma_m, theta_r = _contact(theta_f, soil, width, radius, xi, options)
+    k_l, k_u, sigma_m, theta_r = contact_state(theta_f, soil, width, radius, xi, options)
 
-    theta_p, j_p, tau_p, j_q = _towed_peak(theta_f, skid, xi, k_l, soil, radius)
+    theta_p, j_p, tau_p, j_q = towed_shear_peak(theta_f, skid, xi, k_l, soil, radius)
     # θ_q: j_bf(θ_q) = j_q on [−θ_r, θ_p], where j_bf increases with θ. Newton from
     # θ_p's side is monotone on the concave part; clipping keeps it in the bracket.
     lo = -theta_r
@@ -267,17 +248,17 @@ def towed_wheel(theta_f, skid, soil: SoilParams, width: float, radius: float, xi
     b, r, u = slice(0, n_b), slice(n_b, n_b + n_q), slice(n_b + n_q, n_b + 2 * n_q)
     ld = slice(n_b + 2 * n_q, None)
     sn, c = _sin_cos(th)
-    sigma = _loading_law(np.maximum(radius * (c - np.cos(tf)), 0.0), xn, k_l, soil.n)
-    sigma[..., b] = _unloading_law(radius * (1.0 - c[..., b]), sm, k_u, soil.n_r)
-    j = _towed_slippage(th, sn, tf, np.sin(tf), sk, radius)                   # eq (11)
+    sigma = loading_law(np.maximum(radius * (c - np.cos(tf)), 0.0), xn, k_l, soil.n)
+    sigma[..., b] = unloading_law(radius * (1.0 - c[..., b]), sm, k_u, soil.n_r)
+    j = slippage_towed_from_sines(th, sn, tf, np.sin(tf), sk, radius)                   # eq (11)
     strength = soil.m_c + soil.m_f * sigma
     tau = np.empty_like(th)
-    tau[..., ld] = _shear(strength[..., ld], np.maximum(j[..., ld], 0.0), soil.a)  # (12)
-    tau[..., u] = _unloading_shear(j[..., u], jp, tp, soil.k_0, soil.n_0)         # (13)
-    tau[..., r] = _reverse_shear(strength[..., r], j[..., r], jq, soil.a)         # (14)
+    tau[..., ld] = shear_law(strength[..., ld], np.maximum(j[..., ld], 0.0), soil.a)  # (12)
+    tau[..., u] = unloading_shear(j[..., u], jp, tp, soil.k_0, soil.n_0)         # (13)
+    tau[..., r] = reverse_shear(strength[..., r], j[..., r], jq, soil.a)         # (14)
     jb = j[..., b]
-    tau[..., b] = np.where(jb >= jq, _unloading_shear(jb, jp, tp, soil.k_0, soil.n_0),
-                           _reverse_shear(strength[..., b], jb, jq, soil.a))
+    tau[..., b] = np.where(jb >= jq, unloading_shear(jb, jp, tp, soil.k_0, soil.n_0),
+                           reverse_shear(strength[..., b], jb, jq, soil.a))
     return _axle_forces(sigma, tau, c, sn, wt, width, radius, theta_f, theta_r, j_exit,
                         sigma_m)                                           # eq (16)
 

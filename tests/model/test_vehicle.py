@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from slope_env.model import LITERAL, InfeasibleStateError, TractionModel
+from slope_env.model.axles import resultant_angle
 from slope_env.model.reference import reference_solve
-from slope_env.model.vehicle import resultant_angle
 
 MODELS = {"calibrated": TractionModel(), "literal": TractionModel(options=LITERAL)}
 PI36 = np.pi / 36
@@ -46,7 +46,7 @@ def test_front_wheel_torque_vanishes_at_the_skid(model):
     from scipy.integrate import quad
 
     from slope_env.model.axles import front_axle
-    from slope_env.model.wheels import towed_wheel_stresses
+    from slope_env.model.stresses import towed_wheel_stresses
 
     v = model.vehicle
     s = model.solve(PI36, np.linspace(-0.15, 0.15, 5), 35.0, 0.2)
