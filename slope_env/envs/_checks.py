@@ -1,6 +1,5 @@
 """The argument checks of the single and the vector environment: ``reset`` options
-(:func:`check_reset_options`), seeds (:func:`check_seed`) and actions (:func:`check_action`).
-Re-exported by :mod:`._core`."""
+(:func:`check_reset_options`), seeds (:func:`check_seed`) and actions (:func:`check_action`)."""
 
 from __future__ import annotations
 

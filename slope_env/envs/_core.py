@@ -1,19 +1,22 @@
-"""The episode rules, written once for the single and the vector environment.
+"""The episode rules on numpy arrays (one entry per copy: the vector env), and the
+rules both environments share.
 
-Each rule is one function that works on Python floats (one episode: the single env,
-which steps with scalar arithmetic for speed) and on numpy arrays (one entry per copy:
-the vector env) alike, in the way :func:`smooth_profile` does; the envs keep only their
-state layout and the Gymnasium API. So a vector env and N single envs with the same
-seeds produce the same episodes (tested, to the vector env's float32 tolerance).
+The single env steps the same rules on Python floats, written out in
+:mod:`._scalar_rules` under the same names: on one-element arrays a step costs about
+ten times as much (measured with ``benchmarks/bench_env.py``'s references: the single
+env at 1.30 x Pendulum-v1's rate on floats, the vector env at ``num_envs=1`` at 0.11 x;
+docs/envs.md). A vector env and N single envs with the same seeds produce the same
+episodes (tested, to the vector env's float32 tolerance).
 
-Rules: :func:`reset_draws` (episode key, terrain, slip level, soil, mechanism),
-:func:`terrain_slope` and :func:`advance_knots`, :func:`move_mechanism` (rate limit,
-range, float32 snap to the safety limits), :func:`next_slip` (the reflected OU / step processes),
-:func:`outside_safety_box`, :func:`outcome` (reward, termination, ``info``),
-:func:`exact_channels` (``exact=True``),
-:func:`clinometer` and :func:`slip_meter` (sensor noise), :func:`termination_reason`.
-The argument checks (:func:`check_reset_options`, :func:`check_seed`, :func:`check_action`)
-are :mod:`._checks`, re-exported here.
+Shared (one body for floats and arrays): :func:`reset_draws` (episode key, terrain, slip
+level, soil, mechanism), :func:`terrain_slope`, :func:`slip_level`,
+:func:`initial_mechanism`, :func:`outside_safety_box`, :func:`step_info` (the ``info``
+dict), :func:`last_state`. On arrays (their float versions in :mod:`._scalar_rules`):
+:func:`advance_knots`, :func:`snap_to_limits`, :func:`move_mechanism` (rate limit, range,
+float32 snap to the safety limits), :func:`next_slip` (the reflected OU / step
+processes), :func:`outcome` (reward, termination, ``info``), :func:`termination_reason`,
+:func:`exact_channels` (``exact=True``), :func:`clinometer` and :func:`slip_meter`
+(sensor noise). The argument checks are :mod:`._checks`.
 
 Random draws: every ``reset`` makes exactly one call on the env's generator,
 ``random(HEADER)``: the initial slip, the soil index, the initial mechanism and a 64-bit
@@ -28,40 +31,23 @@ import numpy as np
 
 from slope_env.model.retry import robust_solve
 
-from ._checks import check_action, check_reset_options, check_seed
 from ._noise import episode_key, knot, normal_pair, uniform
 from ._setup import (
     CLINOMETER_MARGIN,
-    CONTROL_PERIOD,
-    COST_LIMIT_STEPS,
-    INITIAL_MECHANISMS,
-    OU_STD_FRACTION,
     OU_THETA,
-    PUBLIC_ATTRIBUTES,
-    SLIP_MODES,
     SNAP_ECCENTRICITY,
     SNAP_HOOK_HEIGHT,
     STEP_JUMP_PROB,
     Setup,
-    expose,
-    make_setup,
-    task_optimum,
 )
 from .table.grid import CH, CH_UNCONSTRAINED, MODEL_CHANNELS
 
 __all__ = [
-    "INFO_KEYS", "INFO_STR_KEYS", "CONSTRAINED_INFO_KEYS", "CH", "HEADER", "STREAMS", "Setup",
-    "make_setup", "expose",
-    "PUBLIC_ATTRIBUTES", "CONTROL_PERIOD", "OU_THETA", "OU_STD_FRACTION", "STEP_JUMP_PROB",
-    "CLINOMETER_MARGIN", "COST_LIMIT_STEPS", "task_optimum", "SLIP_MODES",
-    "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY",
-    "SNAP_HOOK_HEIGHT", "episode_key", "knot", "normal_pair", "uniform", "smooth_profile",
-    "slip_level", "initial_mechanism", "reset_draws", "terrain_slope", "advance_knots",
-    "move_mechanism",
-    "next_slip", "outside_safety_box", "outcome", "exact_channels", "clinometer",
-    "slip_meter",
-    "termination_reason", "last_state", "check_reset_options", "check_seed",
-    "check_action",
+    "HEADER", "STREAMS", "S_PAIR", "S_METER", "S_JUMP", "S_LEVEL", "INFO_KEYS",
+    "INFO_STR_KEYS", "CONSTRAINED_INFO_KEYS", "ResetDraws", "reset_draws", "terrain_slope",
+    "slip_level", "initial_mechanism", "outside_safety_box", "step_info", "last_state",
+    "advance_knots", "snap_to_limits", "move_mechanism", "next_slip", "outcome",
+    "termination_reason", "exact_channels", "clinometer", "slip_meter",
 ]
 
 # ---- random-draw layout -------------------------------------------------------------
@@ -95,61 +81,24 @@ _EU, _HU, _TU = (CH_UNCONSTRAINED[k] for k in ("e_opt_unconstrained", "H_opt_unc
                                                "T_D_opt_unconstrained"))
 
 
-# ---- elementwise helpers (a float in, a float out; an array in, an array out) ----------
+# ---- elementwise helpers on arrays ----------------------------------------------------
 def _clip(x, lo: float, hi: float):
-    if type(x) is float:
-        return lo if x < lo else (hi if x > hi else x)
-    out = np.maximum(x, lo)  # two ufuncs: ~5x faster than np.clip on small arrays
-    return np.minimum(out, hi, out=out)
-
-
-def _where(cond, a, b):
-    if type(cond) is bool:
-        return a if cond else b
-    return np.where(cond, a, b)
+    return np.minimum(np.maximum(x, lo), hi)  # two ufuncs: ~5x faster than np.clip
 
 
 def _snap(x, lo: float, hi: float, tol: float):
     """``x`` within ``tol`` of ``lo`` or ``hi`` placed exactly on it."""
-    if type(x) is float:
-        if -tol <= x - lo <= tol:
-            return lo
-        return hi if -tol <= x - hi <= tol else x
     x = np.where(np.abs(x - lo) <= tol, lo, x)
     return np.where(np.abs(x - hi) <= tol, hi, x)
 
 
-# ---- the rules -------------------------------------------------------------------------
-def smooth_profile(a, b, f):
-    """C1 (smoothstep) interpolation between knot values a (f = 0) and b (f = 1)."""
-    return a + (b - a) * (f * f * (3.0 - 2.0 * f))
-
-
+# ---- the rules both envs share ------------------------------------------------------------
 def terrain_slope(centre, radius, knot_a, knot_b, f):
     """The terrain slope [rad] at fraction ``f`` between two knots of value a, b in [0, 1]:
-    ``centre + radius (2 q - 1)``, q the smoothstep between them."""
-    q = knot_a + (knot_b - knot_a) * (f * f * (3.0 - 2.0 * f))  # smooth_profile, inline
+    ``centre + radius (2 q - 1)``, q the smoothstep between them (C1: continuous slope
+    and slope rate)."""
+    q = knot_a + (knot_b - knot_a) * (f * f * (3.0 - 2.0 * f))
     return centre + radius * (2.0 * q - 1.0)
-
-
-def advance_knots(key, knot_k, knot_a, knot_b, u):
-    """The terrain's knot interval after the vehicle reached ``u`` knot spacings along
-    the traverse: ``(k, a, b)`` of the interval [k, k + 1] holding u and its two knot
-    values (unchanged while u < k + 1). Arrays are updated in place."""
-    if type(u) is float:
-        if u < knot_k + 1:
-            return knot_k, knot_a, knot_b
-        k_new = int(u)
-        a = knot_b if k_new == knot_k + 1 else knot(key, k_new)
-        return k_new, a, knot(key, k_new + 1)
-    crossed = u >= knot_k + 1
-    if crossed.any():
-        j = np.flatnonzero(crossed)
-        k_new = u[j].astype(np.int64)
-        knot_a[j] = np.where(k_new == knot_k[j] + 1, knot_b[j], knot(key[j], k_new))
-        knot_b[j] = knot(key[j], k_new + 1)
-        knot_k[j] = k_new
-    return knot_k, knot_a, knot_b
 
 
 def slip_level(mode: str, slip_range: tuple[float, float], u):
@@ -186,14 +135,15 @@ class ResetDraws(NamedTuple):
     slip_ratio: Any
     slip_fixed: bool
     soil: Any  # pool member index (0 without a pool)
-    eccentricity: Any
+    eccentricity: Any  # as drawn or asked for; the env places it with snap_to_limits
     hook_height: Any
     slope: Any  # at position 0
 
 
 def reset_draws(setup: Setup, header: np.ndarray, opts: dict[str, float]) -> ResetDraws:
     """The episode's draws from the generator's ``header`` (shape ``(HEADER,)`` for one
-    episode, ``(m, HEADER)`` for m copies) and the checked reset ``opts``."""
+    episode, Python floats out; ``(m, HEADER)`` for m copies, arrays out) and the checked
+    reset ``opts``."""
     s = setup
     h = header.tolist() if header.ndim == 1 else header.T
     key = episode_key(h[H_KEY_HI], h[H_KEY_LO])
@@ -213,9 +163,60 @@ def reset_draws(setup: Setup, header: np.ndarray, opts: dict[str, float]) -> Res
         soil = (min(int(u * n), n - 1) if header.ndim == 1
                 else np.minimum((u * n).astype(np.int64), n - 1))
     e0, h0 = initial_mechanism(s, h[H_E0], h[H_H0])
-    e, hh = snap_to_limits(s, opts.get("eccentricity", e0), opts.get("hook_height", h0))
-    return ResetDraws(key, centre, radius, knot_a, knot_b, slip, slip_fixed, soil, e, hh,
+    return ResetDraws(key, centre, radius, knot_a, knot_b, slip, slip_fixed, soil,
+                      opts.get("eccentricity", e0), opts.get("hook_height", h0),
                       terrain_slope(centre, radius, knot_a, knot_b, 0.0))
+
+
+def outside_safety_box(setup: Setup, eccentricity, hook_height):
+    """Whether (e, H) lies outside the safety box (exact comparison: positions within the
+    float32 tolerance of a limit were snapped onto it by ``move_mechanism``)."""
+    s = setup
+    if not s.can_leave_box:
+        return False
+    (elo, ehi), (hlo, hhi) = s.safety_eccentricity_range, s.safety_hook_height_range
+    return ((eccentricity < elo) | (eccentricity > ehi) | (hook_height < hlo)
+            | (hook_height > hhi))
+
+
+def step_info(setup: Setup, v, slope, slip, eccentricity, hook_height, regret, cost,
+              reason) -> dict[str, Any]:
+    """The ``info`` of a control period (:data:`INFO_KEYS`, ``termination_reason``, and
+    with a front-load constraint :data:`CONSTRAINED_INFO_KEYS`) from the channels ``v``
+    at the state and the rule's ``regret`` [N], ``cost`` and ``reason``."""
+    info: dict[str, Any] = {
+        "tractive_effort": v[_TD], "e_opt": v[_EO], "H_opt": v[_HO], "T_D_opt": v[_TO],
+        "regret": regret, "front_load": v[_WF], "rear_load": v[_WR],
+        "front_sinkage": v[_SF], "rear_sinkage": v[_SR], "front_skid": v[_SKID],
+        "cost": cost, "slope": slope, "slip_ratio": slip, "eccentricity": eccentricity,
+        "hook_height": hook_height, "termination_reason": reason,
+    }
+    if setup.front_load_fraction is not None:
+        info["front_load_margin"] = v[_WF] / setup.weight - setup.front_load_fraction
+        info["e_opt_unconstrained"] = v[_EU]
+        info["H_opt_unconstrained"] = v[_HU]
+        info["T_D_opt_unconstrained"] = v[_TU]
+    return info
+
+
+def last_state(info: dict[str, Any], inclination, measured_slope) -> dict[str, Any]:
+    """What the renderer draws (one layout for both envs; arrays for the vector env)."""
+    return {"info": info, "inclination": inclination, "measured_slope": measured_slope}
+
+
+# ---- the rules on arrays (the vector env) ---------------------------------------------------
+def advance_knots(key, knot_k, knot_a, knot_b, u):
+    """The terrain's knot interval after each copy reached ``u`` knot spacings along the
+    traverse: ``(k, a, b)`` of the interval [k, k + 1] holding u and its two knot values
+    (unchanged while u < k + 1). The arrays are updated in place."""
+    crossed = u >= knot_k + 1
+    if crossed.any():
+        j = np.flatnonzero(crossed)
+        k_new = u[j].astype(np.int64)
+        knot_a[j] = np.where(k_new == knot_k[j] + 1, knot_b[j], knot(key[j], k_new))
+        knot_b[j] = knot(key[j], k_new + 1)
+        knot_k[j] = k_new
+    return knot_k, knot_a, knot_b
 
 
 def snap_to_limits(setup: Setup, eccentricity, hook_height):
@@ -233,18 +234,8 @@ def move_mechanism(setup: Setup, eccentricity, hook_height, a0, a1):
     """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
     snapped to the safety limits (:func:`snap_to_limits`)."""
     s = setup
-    e = eccentricity + a0 * s.eccentricity_rate
-    h = hook_height + a1 * s.hook_height_rate
-    if type(e) is float:  # one episode: plain float arithmetic (the single env's speed)
-        lo, hi = s.eccentricity_range
-        e = lo if e < lo else (hi if e > hi else e)
-        lo, hi = s.hook_height_range
-        h = lo if h < lo else (hi if h > hi else h)
-        if not s.can_leave_box:
-            return e, h
-    else:
-        e = _clip(e, *s.eccentricity_range)
-        h = _clip(h, *s.hook_height_range)
+    e = _clip(eccentricity + a0 * s.eccentricity_rate, *s.eccentricity_range)
+    h = _clip(hook_height + a1 * s.hook_height_rate, *s.hook_height_range)
     return snap_to_limits(s, e, h)
 
 
@@ -258,46 +249,22 @@ def next_slip(setup: Setup, slip, z, key, step):
     mode = s.slip_mode
     if mode == "ou":
         new = slip + OU_THETA * (0.5 * (lo + hi) - slip) + s.ou_sigma * z
-        if type(new) is float:
-            if new > hi:
-                new = 2.0 * hi - new
-            if new < lo:
-                new = 2.0 * lo - new
-            return lo if new < lo else (hi if new > hi else new)
-        new = _where(new > hi, 2.0 * hi - new, new)
-        new = _where(new < lo, 2.0 * lo - new, new)
+        new = np.where(new > hi, 2.0 * hi - new, new)
+        new = np.where(new < lo, 2.0 * lo - new, new)
         return _clip(new, lo, hi)
     if mode in ("steps", "log_steps"):
         c = STREAMS * step
         jump = uniform(key, c + S_JUMP) < STEP_JUMP_PROB
-        if type(jump) is bool and not jump:
-            return slip
-        return _where(jump, slip_level(mode, s.slip_range, uniform(key, c + S_LEVEL)), slip)
+        return np.where(jump, slip_level(mode, s.slip_range, uniform(key, c + S_LEVEL)), slip)
     return slip
 
 
-def outside_safety_box(setup: Setup, eccentricity, hook_height):
-    """Whether (e, H) lies outside the safety box (exact comparison: positions within the
-    float32 tolerance of a limit were snapped onto it by :func:`move_mechanism`)."""
-    s = setup
-    if not s.can_leave_box:
-        return False
-    (elo, ehi), (hlo, hhi) = s.safety_eccentricity_range, s.safety_hook_height_range
-    return ((eccentricity < elo) | (eccentricity > ehi) | (hook_height < hlo)
-            | (hook_height > hhi))
-
-
 def termination_reason(infeasible, terminated, front_load, rear_load):
-    """``""`` (not terminating), ``"front_axle_unloaded"`` / ``"rear_axle_unloaded"``
-    (the model's axle load <= 0) or ``"safety_limit"``; an object array for arrays."""
-    if type(terminated) is bool:
-        if not terminated:
-            return ""
-        if infeasible:
-            return "front_axle_unloaded" if front_load <= rear_load else "rear_axle_unloaded"
-        return "safety_limit"
-    if not terminated.any():
-        return _no_reasons(terminated.shape)
+    """Per copy: ``""`` (not terminating), ``"front_axle_unloaded"`` /
+    ``"rear_axle_unloaded"`` (the model's axle load <= 0) or ``"safety_limit"`` (an
+    object array)."""
+    if not np.any(terminated):
+        return _no_reasons(np.shape(terminated))
     reason = np.full(np.shape(terminated), "", dtype=object)
     reason[terminated] = "safety_limit"
     reason[infeasible & (front_load <= rear_load)] = "front_axle_unloaded"
@@ -321,91 +288,47 @@ def _no_reasons(shape: tuple[int, ...]) -> np.ndarray:
 def outcome(setup: Setup, v, slope, slip, eccentricity, hook_height, infeasible=None):
     """Reward, termination and ``info`` of a control period.
 
-    ``v`` holds the channels (``v[CH[name]]``: a list of floats, or rows of arrays) at
-    the state; ``infeasible`` overrides the table's verdict (``exact=True``). Reward
-    T_D / W, minus ``safety_penalty`` outside the safety box, ``infeasible_reward`` where
-    the vehicle cannot run; ``regret`` = the task's best objective − its objective at
-    the state (objective = T_D − safety_penalty · W · outside) [N].
+    ``v`` holds the channels (``v[CH[name]]``, rows of arrays) at the state;
+    ``infeasible`` overrides the table's verdict (``exact=True``). Reward T_D / W, minus
+    ``safety_penalty`` outside the safety box, ``infeasible_reward`` where the vehicle
+    cannot run; ``regret`` = the task's best objective − its objective at the state
+    (objective = T_D − safety_penalty · W · outside) [N].
+
+    With a front-load constraint (W_f >= f W, Safety-Gymnasium style): cost =
+    :func:`slope_env.model.constrained.front_load_cost` (1 where W_f < (f − tolerance) W)
+    or infeasible; reward T_D / W − ``safety_penalty`` · cost (the penalty is 0 unless
+    asked for: the cost is a signal of its own); regret = T_D_opt − T_D [N] against the
+    constrained optimum (negative on a step that violates).
     """
     s = setup
     td, wf, wr = v[_TD], v[_WF], v[_WR]
     if infeasible is None:
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
     if s.front_load_fraction is not None:
-        return _front_load_outcome(s, v, slope, slip, eccentricity, hook_height, infeasible)
-    outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
-    if type(infeasible) is bool:  # one episode: plain float arithmetic
-        terminated = infeasible or (outside and s.terminate_on_safety_violation)
-        penalty = s.safety_penalty if outside else 0.0
-        reward = s.infeasible_reward if infeasible else td / s.weight - penalty
-        reason = termination_reason(infeasible, terminated, wf, wr) if terminated else ""
-        cost = 1.0 if (outside or infeasible) else 0.0
+        violates = ~(wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
+        cost = np.asarray(violates | infeasible, dtype=np.float64)
+        terminated = np.array(infeasible)
+        reward = td / s.weight - s.safety_penalty * cost if s.safety_penalty else td / s.weight
+        regret = v[_TO] - td
     else:
+        outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
         terminated = infeasible | (outside & s.terminate_on_safety_violation)
         penalty = s.safety_penalty * outside
         reward = td / s.weight - penalty if s.can_leave_box else td / s.weight
-        if infeasible.any():
-            reward = np.where(infeasible, s.infeasible_reward, reward)
-        reason = termination_reason(infeasible, terminated, wf, wr)
-        cost = (outside | infeasible).astype(np.float64)
-    info: dict[str, Any] = {
-        "tractive_effort": td, "e_opt": v[_EO], "H_opt": v[_HO], "T_D_opt": v[_TO],
-        "regret": (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td,
-        "front_load": wf, "rear_load": wr,
-        "front_sinkage": v[_SF], "rear_sinkage": v[_SR], "front_skid": v[_SKID],
-        "cost": cost, "slope": slope, "slip_ratio": slip, "eccentricity": eccentricity,
-        "hook_height": hook_height, "termination_reason": reason,
-    }
-    return reward, terminated, info
-
-
-def _front_load_outcome(s: Setup, v, slope, slip, eccentricity, hook_height, infeasible):
-    """:func:`outcome` of a front-load-constrained task (W_f >= f W, Safety-Gymnasium
-    style): cost = :func:`slope_env.model.constrained.front_load_cost` (1 where W_f <
-    (f − tolerance) W) or infeasible; reward T_D / W − ``safety_penalty`` · cost (the
-    penalty is 0 unless asked for: the cost is a signal of its own); regret = T_D_opt −
-    T_D [N] against the constrained optimum (negative on a step that violates)."""
-    td, wf, wr = v[_TD], v[_WF], v[_WR]
-    w = s.weight
-    if type(infeasible) is bool:
-        violates = not (wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
-        cost = 1.0 if (violates or infeasible) else 0.0
-        terminated = infeasible
-        reward = s.infeasible_reward if infeasible else td / w - s.safety_penalty * cost
-        reason = termination_reason(infeasible, terminated, wf, wr) if terminated else ""
-    else:
-        violates = ~(wf >= s.front_load_threshold)
-        cost = (violates | infeasible).astype(np.float64)
-        terminated = infeasible.copy()
-        reward = td / w - s.safety_penalty * cost if s.safety_penalty else td / w
-        if infeasible.any():
-            reward = np.where(infeasible, s.infeasible_reward, reward)
-        reason = termination_reason(infeasible, terminated, wf, wr)
-    info: dict[str, Any] = {
-        "tractive_effort": td, "e_opt": v[_EO], "H_opt": v[_HO], "T_D_opt": v[_TO],
-        "regret": v[_TO] - td, "front_load": wf, "rear_load": wr,
-        "front_sinkage": v[_SF], "rear_sinkage": v[_SR], "front_skid": v[_SKID],
-        "cost": cost, "slope": slope, "slip_ratio": slip, "eccentricity": eccentricity,
-        "hook_height": hook_height, "termination_reason": reason,
-        "front_load_margin": wf / w - s.front_load_fraction,
-        "e_opt_unconstrained": v[_EU], "H_opt_unconstrained": v[_HU],
-        "T_D_opt_unconstrained": v[_TU],
-    }
-    return reward, terminated, info
+        cost = np.asarray(outside | infeasible, dtype=np.float64)
+        regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
+    if np.any(infeasible):
+        reward = np.where(infeasible, s.infeasible_reward, reward)
+    reason = termination_reason(infeasible, terminated, wf, wr)
+    return reward, terminated, step_info(s, v, slope, slip, eccentricity, hook_height,
+                                         regret, cost, reason)
 
 
 def exact_channels(setup: Setup, v, soil, slope, slip, eccentricity, hook_height):
-    """``exact=True``: overwrite the model channels of ``v`` (a list of floats, or rows
-    of arrays) with the exact model's (``robust_solve``; per pool member for a
-    randomised soil, ``soil`` the member index or indices); returns ``infeasible``."""
+    """``exact=True``: overwrite the model channels of ``v`` (rows of arrays) with the
+    exact model's (``robust_solve``; per pool member for a randomised soil, ``soil`` the
+    member indices); returns ``infeasible``."""
     s = setup
-    if type(slope) is float:
-        st = robust_solve(s.models_for(soil), slope, eccentricity, hook_height, slip)
-        if not st["feasible"][0]:
-            return True
-        for k, name in _EXACT:
-            v[k] = float(st[name][0])
-        return False
     n = len(slope)
     groups = ([(np.arange(n), s.model)] if s.pool is None else
               [(np.flatnonzero(soil == k), s.pool.models[k]) for k in np.unique(soil)])
@@ -425,10 +348,7 @@ def clinometer(setup: Setup, slope, inclination, z):
     s = setup
     lo = s.slope_range[0] - CLINOMETER_MARGIN
     hi = s.slope_range[1] + CLINOMETER_MARGIN
-    m = slope + inclination + s.clinometer_noise * z
-    if type(m) is float:
-        return lo if m < lo else (hi if m > hi else m)
-    return _clip(m, lo, hi)
+    return _clip(slope + inclination + s.clinometer_noise * z, lo, hi)
 
 
 def slip_meter(setup: Setup, slip, key, step):
@@ -438,9 +358,3 @@ def slip_meter(setup: Setup, slip, key, step):
         return slip
     z = normal_pair(key, STREAMS * step + S_METER)[0]
     return _clip(slip + s.slip_noise * z, 0.0, 1.0)
-
-
-def last_state(info: dict[str, Any], inclination, measured_slope) -> dict[str, Any]:
-    """What the renderer draws (one layout for both envs; arrays for the vector env)."""
-    return {"info": info, "inclination": inclination, "measured_slope": measured_slope}
-

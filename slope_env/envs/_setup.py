@@ -1,15 +1,18 @@
 """The environments' configuration: constants, constructor keywords, tables (one place).
 
 :func:`make_setup` validates every constructor keyword (a bad one raises a
-``ValueError`` naming it), loads or builds the response table(s) and computes the
-task's own optimum; both envs keep the resulting :class:`Setup`.
+``ValueError`` naming it), loads or builds the response table(s) and the task's own
+optimum (:mod:`.table.task_optimum`); both envs keep the resulting :class:`Setup` and
+read it through :class:`TaskAttributes`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -17,16 +20,15 @@ import numpy as np
 from gymnasium import spaces
 
 from .soil import SOIL_SPREAD, SoilPool, draw_soil_pool, get_pool
-from .table import ResponseTable, TableGrid, get_table, model_identity
-from .table.build import SAME_AS, box_optimum, constrained_box_optimum
-from .table.cache import cache_max_bytes, source_hash
-from .table.grid import check_spacing
+from .table.build import SAME_AS, ResponseTable, get_table
+from .table.cache import cache_max_bytes, model_identity
+from .table.grid import TableGrid, check_spacing
 from .table.interpolation import Interpolator
+from .table.task_optimum import TaskFlat, task_optimum
 
-__all__ = ["Setup", "make_setup", "CONTROL_PERIOD", "OU_THETA", "OU_STD_FRACTION",
-           "STEP_JUMP_PROB", "CLINOMETER_MARGIN", "SLIP_MODES", "INITIAL_MECHANISMS",
-           "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "PUBLIC_ATTRIBUTES", "expose",
-           "COST_LIMIT_STEPS", "FrontLoadOptimiser", "TaskMethods", "task_optimum"]
+__all__ = ["Setup", "make_setup", "TaskAttributes", "CONTROL_PERIOD", "OU_THETA",
+           "OU_STD_FRACTION", "STEP_JUMP_PROB", "CLINOMETER_MARGIN", "SLIP_MODES",
+           "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "COST_LIMIT_STEPS"]
 
 # ---- time and processes -------------------------------------------------------------
 #: Seconds of travel per env step (the vehicle advances R_r w_r (1 - i_rd) * this).
@@ -94,13 +96,21 @@ def _number(name: str, value: Any) -> float:
     return v
 
 
+def can_leave_box(front_load_fraction: float | None, eccentricity_range, hook_height_range,
+                  safety_eccentricity_range, safety_hook_height_range) -> bool:
+    """Whether the mechanism's range reaches outside the safety box. With a front-load
+    constraint the safety box plays no part (no snap, no box cost): ``False``."""
+    (e_lo, e_hi), (h_lo, h_hi) = eccentricity_range, hook_height_range
+    (se_lo, se_hi), (sh_lo, sh_hi) = safety_eccentricity_range, safety_hook_height_range
+    return front_load_fraction is None and (e_lo < se_lo or e_hi > se_hi or h_lo < sh_lo
+                                            or h_hi > sh_hi)
+
+
 @dataclass
 class Setup:
     """Everything an environment derives from its constructor keywords."""
 
     model: Any
-    weight: float
-    wheel_speed: float
     exact: bool
     clinometer_noise: float
     slip_noise: float
@@ -124,66 +134,133 @@ class Setup:
     interpolator: Interpolator = field(repr=False)
     observation_space: spaces.Box = field(repr=False)
     action_space: spaces.Box = field(repr=False)
-    ou_sigma: float = 0.0
-    #: Whether the mechanism can leave the safety box at all (else the test is skipped).
-    can_leave_box: bool = False
     #: f of the constraint W_f >= f W (``None``: no front-load constraint, the safety box).
     front_load_fraction: float | None = None
-    #: Slack of the cost rule as a fraction of W (``front_load_cost``'s ``tolerance``).
-    front_load_tolerance: float = 0.0
-    #: W_f below this [N] costs 1: (f - tolerance) W, the expression of ``front_load_cost``.
-    front_load_threshold: float = -math.inf
     #: The episode cost limit (per :data:`COST_LIMIT_STEPS` steps), or ``None``.
     cost_limit: float | None = None
     #: (e_opt [-], H_opt [cm], T_D_opt [N]) of the task's own objective at the table's
     #: (slope, slip) nodes (``None`` with a randomised soil: per soil, the table's own).
     task_optimum_values: np.ndarray | None = field(default=None, repr=False)
 
-    @property
-    def random_soil(self) -> bool:
-        return self.pool is not None
+    # Derived quantities: computed on first use, then plain attributes (the step reads them).
+    @cached_property
+    def weight(self) -> float:
+        """The vehicle weight W [N]."""
+        return float(self.model.vehicle.weight)
+
+    @cached_property
+    def wheel_speed(self) -> float:
+        """The rear wheels' peripheral speed R_r ω_r [cm/s]."""
+        return float(self.model.vehicle.rear_peripheral_speed)
+
+    @cached_property
+    def ou_sigma(self) -> float:
+        """Innovation std of the ``"ou"`` slip process, for a stationary std of
+        :data:`OU_STD_FRACTION` of ``slip_range``."""
+        ou_std = OU_STD_FRACTION * (self.slip_range[1] - self.slip_range[0])
+        return ou_std * math.sqrt(1.0 - (1.0 - OU_THETA) ** 2)
+
+    @cached_property
+    def can_leave_box(self) -> bool:
+        """Whether the mechanism can leave the safety box at all (else the test is
+        skipped); see :func:`can_leave_box`."""
+        return can_leave_box(self.front_load_fraction, self.eccentricity_range,
+                             self.hook_height_range, self.safety_eccentricity_range,
+                             self.safety_hook_height_range)
+
+    @cached_property
+    def front_load_tolerance(self) -> float:
+        """Slack of the cost rule as a fraction of W (``front_load_cost``'s ``tolerance``;
+        0 without a front-load constraint)."""
+        return _cost_tolerance() if self.front_load_fraction is not None else 0.0
+
+    @cached_property
+    def front_load_threshold(self) -> float:
+        """W_f below this [N] costs 1: (f − tolerance) W, the expression of
+        ``front_load_cost`` (−inf without a front-load constraint)."""
+        if self.front_load_fraction is None:
+            return -math.inf
+        return (self.front_load_fraction - _cost_tolerance()) * self.weight
 
     def models_for(self, soil_index: int) -> Any:
         return self.pool.models[soil_index] if self.pool is not None else self.model
 
 
-#: The setup quantities both envs expose as attributes (rates, ranges, weight).
-PUBLIC_ATTRIBUTES = ("eccentricity_rate", "hook_height_rate", "eccentricity_range",
-                     "hook_height_range", "safety_eccentricity_range",
-                     "safety_hook_height_range", "weight", "slope_range", "slip_range",
-                     "front_load_fraction", "front_load_tolerance", "cost_limit")
+class TaskAttributes:
+    """What both envs read from their :class:`Setup` (``self.setup``), as documented
+    attributes: the mechanism's rates and ranges, the safety box, the episode ranges, the
+    vehicle weight, the front-load task's constants; the task's own optimum and cost
+    limit. An env defines ``setup`` and ``table``."""
 
+    setup: Setup
+    table: ResponseTable
 
-def expose(env: Any, setup: Setup) -> None:
-    """Copy :data:`PUBLIC_ATTRIBUTES` of ``setup`` onto ``env``."""
-    for name in PUBLIC_ATTRIBUTES:
-        setattr(env, name, getattr(setup, name))
+    @property
+    def eccentricity_rate(self) -> float:
+        """Δe per step at |a0| = 1 [-]."""
+        return self.setup.eccentricity_rate
 
+    @property
+    def hook_height_rate(self) -> float:
+        """ΔH per step at |a1| = 1 [cm]."""
+        return self.setup.hook_height_rate
 
-def task_optimum(setup: Setup, table: ResponseTable, slope, slip_ratio):
-    """(e_opt [-], H_opt [cm], T_D_opt [N]) of the task's own objective at (slope [rad],
-    slip ratio [-]) (arrays, broadcast): the values ``info`` reports, bilinear between the
-    table's (slope, slip) nodes like ``table.optimum`` (which is the safety box's)."""
-    if setup.task_optimum_values is None:
-        return table.optimum(slope, slip_ratio)
-    from .table.interpolation import bilinear
+    @property
+    def eccentricity_range(self) -> tuple[float, float]:
+        """The mechanism's travel of e [-]."""
+        return self.setup.eccentricity_range
 
-    s, i = np.broadcast_arrays(np.asarray(slope, dtype=np.float64),
-                               np.asarray(slip_ratio, dtype=np.float64))
-    v = bilinear(table.slopes, table.slip_ratios, setup.task_optimum_values, s, i)
-    return v[..., 0], v[..., 1], v[..., 2]
+    @property
+    def hook_height_range(self) -> tuple[float, float]:
+        """The mechanism's travel of H [cm]."""
+        return self.setup.hook_height_range
 
+    @property
+    def safety_eccentricity_range(self) -> tuple[float, float]:
+        """The safety box's e limits [-] (the vehicle's, Table 2: ±1/6)."""
+        return self.setup.safety_eccentricity_range
 
-class TaskMethods:
-    """The task's own optimum and cost limit, the same on the single and the vector env
-    (both hold ``setup``, ``table`` and ``cost_limit``)."""
+    @property
+    def safety_hook_height_range(self) -> tuple[float, float]:
+        """The safety box's H limits [cm] (the vehicle's: 0 to 35)."""
+        return self.setup.safety_hook_height_range
+
+    @property
+    def weight(self) -> float:
+        """The vehicle weight W [N]."""
+        return self.setup.weight
+
+    @property
+    def slope_range(self) -> tuple[float, float]:
+        """The terrain slopes of the traverse [rad]."""
+        return self.setup.slope_range
+
+    @property
+    def slip_range(self) -> tuple[float, float]:
+        """The range of the operating slip ratio [-]."""
+        return self.setup.slip_range
+
+    @property
+    def front_load_fraction(self) -> float | None:
+        """f of the constraint W_f >= f W [-], or ``None`` (the safety box)."""
+        return self.setup.front_load_fraction
+
+    @property
+    def front_load_tolerance(self) -> float:
+        """The cost rule's slack as a fraction of W [-] (0 without a constraint)."""
+        return self.setup.front_load_tolerance
+
+    @property
+    def cost_limit(self) -> float | None:
+        """The cost budget per :data:`COST_LIMIT_STEPS`-step episode, or ``None``."""
+        return self.setup.cost_limit
 
     def task_optimum(self, slope, slip_ratio):
         """(e_opt [-], H_opt [cm], T_D_opt [N]) of this task's own objective at (slope
         [rad], slip ratio [-]) (arrays, broadcast): what ``info`` reports (for
         ``SlopeTractionStable-v0`` the optimum under W_f >= f W), bilinear between the
         table's (slope, slip) nodes. ``table.optimum`` is the safety box's."""
-        return task_optimum(self.setup, self.table, slope, slip_ratio)
+        return task_optimum(self.table, self.setup.task_optimum_values, slope, slip_ratio)
 
     def cost_limit_for(self, n_steps: int) -> float | None:
         """``cost_limit`` (per 200-step episode) scaled to episodes of ``n_steps`` steps."""
@@ -192,112 +269,156 @@ class TaskMethods:
         return self.cost_limit * n_steps / COST_LIMIT_STEPS
 
 
-@dataclass(frozen=True)
-class FrontLoadOptimiser:
-    """The table's optimiser for the constrained task: maximise T_D over the box subject
-    to W_f >= ``front_load_fraction`` · W by
-    :func:`slope_env.model.constrained.constrained_optimum` (the function
-    ``constrained_optimum_grid`` applies on a grid; here at the table's flattened (slope,
-    slip) nodes). Raises ``ValueError`` naming f where no admissible (e, H) exists."""
-
-    front_load_fraction: float
-
-    @property
-    def cache_identity(self) -> str:
-        from slope_env.model import constrained
-
-        return (f"slope_env.model.constrained.constrained_optimum[f={self.front_load_fraction!r}]"
-                f"@{source_hash(Path(constrained.__file__).resolve())}")
-
-    def __call__(self, model: Any, slope, slip_ratio, eccentricity_bounds=None,
-                 hook_height_bounds=None) -> Any:
-        from slope_env.model.constrained import constrained_optimum
-
-        opt = constrained_optimum(model, slope, slip_ratio, self.front_load_fraction,
-                                  eccentricity_bounds, hook_height_bounds)
-        if not np.all(opt.feasible):
-            bad = np.flatnonzero(~np.asarray(opt.feasible).ravel())
-            b = np.broadcast_to(slope, np.shape(opt.feasible)).ravel()[bad[0]]
-            i = np.broadcast_to(slip_ratio, np.shape(opt.feasible)).ravel()[bad[0]]
-            raise ValueError(f"front_load_fraction={self.front_load_fraction!r}: no (e, H) in "
-                             f"e {eccentricity_bounds}, H {hook_height_bounds} cm has W_f >= "
-                             f"f W at {len(bad)} (slope, slip) nodes of the table, e.g. "
-                             f"slope {b:.4g} rad, slip {i:.4g}")
-        return opt
-
-
 def _default_model() -> Any:
     from slope_env.model import TractionModel
 
     return TractionModel()
 
 
-def _model_factory(model: Any):
-    from slope_env.model import TractionModel
+def _cost_tolerance() -> float:
+    from slope_env.model.constrained import DEFAULT_COST_TOLERANCE
 
-    def make(front, rear):
-        return TractionModel(vehicle=model.vehicle, front_soil=front, rear_soil=rear,
-                             options=model.options)
-
-    return make
-
-
-def task_optimum_nodes(table: ResponseTable, model: Any, mechanism_box, penalty_n: float,
-                       directory: Path | None) -> np.ndarray:
-    """The optimum of the task's own objective at each (slope, slip) node, shape
-    ``grid.shape[:2] + (4,)`` (the :data:`~.table.grid.OPTIMUM_CHANNELS`):
-    J(e, H) = T_D − ``penalty_n`` · [(e, H) outside the safety box] [N] over the
-    mechanism's range. The best point outside the box is the mechanism-box optimum when
-    that lies outside (J is T_D − penalty there), so J* = max(T_s, T_m − penalty)."""
-    safe = table.optimum_values
-    wide = box_optimum(table, model, mechanism_box, directory)
-    take_wide = (wide[..., 2] - penalty_n) > safe[..., 2]
-    chosen = np.where(take_wide[..., None], wide, safe)
-    objective = np.where(take_wide, wide[..., 2] - penalty_n, safe[..., 2])
-    return np.concatenate([chosen, objective[..., None]], axis=-1)
-
-
-def task_optimum_flat(table: ResponseTable, model: Any, mechanism_box, penalty_n: float,
-                      directory: Path | None) -> np.ndarray:
-    """``table.flat_with`` :func:`task_optimum_nodes`."""
-    return table.flat_with(task_optimum_nodes(table, model, mechanism_box, penalty_n,
-                                              directory))
+    return DEFAULT_COST_TOLERANCE
 
 
 @dataclass(frozen=True)
-class TaskFlat:
-    """``flat_of(table, model)``: the interpolation rows of a table for this task (the
-    table's own, or with the task's own optimum); a class so that envs pickle."""
+class _ModelFactory:
+    """The traction model of one pool member: ``model`` with the member's soils."""
 
-    own_optimum: bool
-    mechanism_box: tuple[tuple[float, float], tuple[float, float]]
-    penalty_n: float
-    directory: Path | None
-    #: f of W_f >= f W: the optimum is the constrained one over the mechanism box, the
-    #: unconstrained one appended (:data:`~.table.grid.UNCONSTRAINED_CHANNELS`).
-    front_load_fraction: float | None = None
+    model: Any
 
-    def values(self, table: ResponseTable, model: Any) -> np.ndarray:
-        """The task's optimum channels at the table's (slope, slip) nodes: (e_opt, H_opt,
-        T_D_opt, objective_opt), with a front-load constraint the constrained optimum
-        followed by the unconstrained one's (e, H, T_D)."""
-        f = self.front_load_fraction
-        if f is not None:
-            weight = float(model.vehicle.weight)
-            con = constrained_box_optimum(table, model, self.mechanism_box,
-                                          FrontLoadOptimiser(f), f * weight, self.directory)
-            unc = box_optimum(table, model, self.mechanism_box, self.directory)
-            return np.concatenate([con, con[..., 2:3], unc], axis=-1)
-        if self.own_optimum:
-            return task_optimum_nodes(table, model, self.mechanism_box, self.penalty_n,
-                                      self.directory)
-        opt = table.optimum_values
-        return np.concatenate([opt, opt[..., 2:3]], axis=-1)
+    def __call__(self, front: Any, rear: Any) -> Any:
+        from slope_env.model import TractionModel
 
-    def __call__(self, table: ResponseTable, model: Any) -> np.ndarray:
-        if self.front_load_fraction is None and not self.own_optimum:
-            return table.flat
-        return table.flat_with(self.values(table, model))
+        m = self.model
+        return TractionModel(vehicle=m.vehicle, front_soil=front, rear_soil=rear,
+                             options=m.options)
+
+
+# ---- the keyword checks, by concept -------------------------------------------------------
+def _check_numbers(**given: Any) -> dict[str, float]:
+    """The noise, penalty, rate and reward keywords as floats (noises and the penalty
+    >= 0, rates > 0)."""
+    values = {}
+    for name in ("clinometer_noise", "slip_noise", "safety_penalty"):
+        values[name] = _number(name, given[name])
+        if values[name] < 0:
+            raise ValueError(f"{name}={given[name]!r}: needs a finite value >= 0")
+    for name in ("eccentricity_rate", "hook_height_rate"):
+        values[name] = _number(name, given[name])
+        if values[name] <= 0:
+            raise ValueError(f"{name}={given[name]!r}: needs a finite value > 0")
+    values["infeasible_reward"] = _number("infeasible_reward", given["infeasible_reward"])
+    return values
+
+
+def _check_processes(slip_mode: str, initial_mechanism: str, slope_range: Any,
+                     slip_range: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The episode's processes: the slip mode, the initial mechanism, and the slope and
+    slip ranges as float pairs."""
+    if slip_mode not in SLIP_MODES:
+        raise ValueError(f"slip_mode={slip_mode!r}: must be one of {SLIP_MODES}")
+    if initial_mechanism not in INITIAL_MECHANISMS:
+        raise ValueError(f"initial_mechanism={initial_mechanism!r}: must be one of "
+                         f"{INITIAL_MECHANISMS}")
+    slope_range = _pair("slope_range", slope_range)
+    if not (-math.pi / 4 < slope_range[0] and slope_range[1] < math.pi / 4):
+        raise ValueError(f"slope_range={slope_range!r}: must lie inside (-pi/4, pi/4) rad")
+    slip_range = _pair("slip_range", slip_range)
+    if not (0.0 < slip_range[0] and slip_range[1] < 1.0):
+        raise ValueError(f"slip_range={slip_range!r}: must lie inside (0, 1)")
+    return slope_range, slip_range
+
+
+def _mechanism_box(vehicle: Any, eccentricity_range: Any, hook_height_range: Any):
+    """(e range, H range, safety e range, safety H range): the mechanism's travel (the
+    safety box by default) within the vehicle's mechanism range (Table 2)."""
+    safety_e = _pair("safety_eccentricity_range", vehicle.safety_eccentricity_range)
+    safety_h = _pair("safety_hook_height_range", vehicle.safety_hook_height_range)
+    e_range = safety_e if eccentricity_range is None else _pair("eccentricity_range",
+                                                                eccentricity_range)
+    h_range = safety_h if hook_height_range is None else _pair("hook_height_range",
+                                                               hook_height_range)
+    mech_e = _pair("mechanism eccentricity range", vehicle.eccentricity_range)
+    mech_h = _pair("mechanism hook height range", vehicle.hook_height_range)
+    if not (mech_e[0] - 1e-12 <= e_range[0] < e_range[1] <= mech_e[1] + 1e-12):
+        raise ValueError(f"eccentricity_range={e_range!r}: must be a non-empty part of the "
+                         f"mechanism's range {mech_e} (Table 2)")
+    if not (mech_h[0] - 1e-12 <= h_range[0] < h_range[1] <= mech_h[1] + 1e-12):
+        raise ValueError(f"hook_height_range={h_range!r}: must be a non-empty part of the "
+                         f"mechanism's range {mech_h} cm (Table 2)")
+    return e_range, h_range, safety_e, safety_h
+
+
+def _front_load_task(front_load_fraction: Any, cost_limit: Any, random_soil: bool,
+                     terminate: bool) -> tuple[float | None, float | None]:
+    """(f, cost limit) of the constrained task, each ``None`` when not given."""
+    f_load = None
+    if front_load_fraction is not None:
+        f_load = _number("front_load_fraction", front_load_fraction)
+        if not 0.0 < f_load < 1.0:
+            raise ValueError(f"front_load_fraction={front_load_fraction!r}: the minimum front "
+                             "axle load W_f / W must lie in (0, 1) (default 0.2, "
+                             "docs/constrained.md), or None for no front-load constraint")
+        if random_soil:
+            raise ValueError("front_load_fraction with random_soil=True is not supported: "
+                             "the constrained optimum is tabulated for one soil")
+        if terminate:
+            raise ValueError("terminate_on_safety_violation=True with front_load_fraction: "
+                             "the front-load task replaces the safety box (its cost is "
+                             "info['cost']); leave it False")
+    limit = None
+    if cost_limit is not None:
+        limit = _number("cost_limit", cost_limit)
+        if limit < 0:
+            raise ValueError(f"cost_limit={cost_limit!r}: needs a finite value >= 0 (cost "
+                             f"per {COST_LIMIT_STEPS}-step episode) or None")
+    return f_load, limit
+
+
+def _check_knot_spacing(terrain_knot_spacing: Any) -> float:
+    spacing = _number("terrain_knot_spacing", terrain_knot_spacing)
+    if spacing <= 0:
+        raise ValueError(f"terrain_knot_spacing={terrain_knot_spacing!r}: needs > 0 (cm)")
+    return spacing
+
+
+# ---- the tables and the spaces -------------------------------------------------------------
+def _draw_pool(model: Any, grid: TableGrid, directory: Path | None, flat_of: TaskFlat,
+               pool_size: int, pool_seed: int, spread: dict[str, float]) -> SoilPool:
+    soils = draw_soil_pool(model.front_soil, model.rear_soil, pool_size, pool_seed, spread)
+    return SoilPool(soils, _ModelFactory(model), grid, directory, flat_of=flat_of,
+                    same_as=None if flat_of.own_optimum else SAME_AS)
+
+
+def _soil_pool(model: Any, grid: TableGrid, directory: Path | None, flat_of: TaskFlat,
+               pool_size: int, pool_seed: int, soil_spread: Mapping[str, float] | None
+               ) -> SoilPool:
+    """The randomised soil's pool (one per process and key; tables built on first use)."""
+    spread = SOIL_SPREAD if soil_spread is None else dict(soil_spread)
+    key = (model_identity(model), pool_size, pool_seed, tuple(sorted(spread.items())),
+           tuple(map(tuple, grid.spec().values())), flat_of.own_optimum, flat_of.penalty_n)
+    return get_pool(key, functools.partial(_draw_pool, model, grid, directory, flat_of,
+                                           pool_size, pool_seed, spread))
+
+
+def _one_table(model: Any, grid: TableGrid, directory: Path | None, flat_of: TaskFlat
+               ) -> tuple[ResponseTable, Interpolator, np.ndarray]:
+    """The table of one soil, its interpolator with the task's optimum and those optimum
+    channels at the (slope, slip) nodes."""
+    table = get_table(model, grid, directory)
+    task_values = flat_of.values(table, model)
+    flat = flat_of(table, model)
+    interpolator = table.interpolator if flat is table.flat else Interpolator(grid, flat)
+    return table, interpolator, task_values
+
+
+def _observation_space(slope_range, e_range, h_range) -> spaces.Box:
+    """Clinometer [rad], slip meter [-], e [-], H [cm] (see the env docstring)."""
+    margin = CLINOMETER_MARGIN
+    low = np.array([slope_range[0] - margin, 0.0, e_range[0], h_range[0]], dtype=np.float32)
+    high = np.array([slope_range[1] + margin, 1.0, e_range[1], h_range[1]], dtype=np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
 
 
 def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
@@ -325,134 +446,43 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     spacing_override = check_spacing(table_spacing)
     cache_max_bytes()  # $SLOPE_ENV_CACHE_MAX_MB is checked before any table is built
     model = _default_model() if model is None else model
-    vehicle = model.vehicle
-    weight = float(vehicle.weight)
-    values = {}
-    for name, v in (("clinometer_noise", clinometer_noise), ("slip_noise", slip_noise),
-                    ("safety_penalty", safety_penalty)):
-        values[name] = _number(name, v)
-        if values[name] < 0:
-            raise ValueError(f"{name}={v!r}: needs a finite value >= 0")
-    for name, v in (("eccentricity_rate", eccentricity_rate),
-                    ("hook_height_rate", hook_height_rate)):
-        values[name] = _number(name, v)
-        if values[name] <= 0:
-            raise ValueError(f"{name}={v!r}: needs a finite value > 0")
-    values["infeasible_reward"] = _number("infeasible_reward", infeasible_reward)
-    if slip_mode not in SLIP_MODES:
-        raise ValueError(f"slip_mode={slip_mode!r}: must be one of {SLIP_MODES}")
-    if initial_mechanism not in INITIAL_MECHANISMS:
-        raise ValueError(f"initial_mechanism={initial_mechanism!r}: must be one of "
-                         f"{INITIAL_MECHANISMS}")
-    slope_range = _pair("slope_range", slope_range)
-    if not (-math.pi / 4 < slope_range[0] and slope_range[1] < math.pi / 4):
-        raise ValueError(f"slope_range={slope_range!r}: must lie inside (-pi/4, pi/4) rad")
-    slip_range = _pair("slip_range", slip_range)
-    if not (0.0 < slip_range[0] and slip_range[1] < 1.0):
-        raise ValueError(f"slip_range={slip_range!r}: must lie inside (0, 1)")
-    safety_e = _pair("safety_eccentricity_range", vehicle.safety_eccentricity_range)
-    safety_h = _pair("safety_hook_height_range", vehicle.safety_hook_height_range)
-    e_range = safety_e if eccentricity_range is None else _pair("eccentricity_range",
-                                                                eccentricity_range)
-    h_range = safety_h if hook_height_range is None else _pair("hook_height_range",
-                                                               hook_height_range)
-    mech_e = _pair("mechanism eccentricity range", vehicle.eccentricity_range)
-    mech_h = _pair("mechanism hook height range", vehicle.hook_height_range)
-    if not (mech_e[0] - 1e-12 <= e_range[0] < e_range[1] <= mech_e[1] + 1e-12):
-        raise ValueError(f"eccentricity_range={e_range!r}: must be a non-empty part of the "
-                         f"mechanism's range {mech_e} (Table 2)")
-    if not (mech_h[0] - 1e-12 <= h_range[0] < h_range[1] <= mech_h[1] + 1e-12):
-        raise ValueError(f"hook_height_range={h_range!r}: must be a non-empty part of the "
-                         f"mechanism's range {mech_h} cm (Table 2)")
-    f_load = None
-    if front_load_fraction is not None:
-        f_load = _number("front_load_fraction", front_load_fraction)
-        if not 0.0 < f_load < 1.0:
-            raise ValueError(f"front_load_fraction={front_load_fraction!r}: the minimum front "
-                             "axle load W_f / W must lie in (0, 1) (default 0.2, "
-                             "docs/constrained.md), or None for no front-load constraint")
-        if random_soil:
-            raise ValueError("front_load_fraction with random_soil=True is not supported: "
-                             "the constrained optimum is tabulated for one soil")
-        if terminate:
-            raise ValueError("terminate_on_safety_violation=True with front_load_fraction: "
-                             "the front-load task replaces the safety box (its cost is "
-                             "info['cost']); leave it False")
-    limit = None
-    if cost_limit is not None:
-        limit = _number("cost_limit", cost_limit)
-        if limit < 0:
-            raise ValueError(f"cost_limit={cost_limit!r}: needs a finite value >= 0 (cost "
-                             f"per {COST_LIMIT_STEPS}-step episode) or None")
-    spacing = _number("terrain_knot_spacing", terrain_knot_spacing)
-    if spacing <= 0:
-        raise ValueError(f"terrain_knot_spacing={terrain_knot_spacing!r}: needs > 0 (cm)")
+    values = _check_numbers(clinometer_noise=clinometer_noise, slip_noise=slip_noise,
+                            safety_penalty=safety_penalty,
+                            eccentricity_rate=eccentricity_rate,
+                            hook_height_rate=hook_height_rate,
+                            infeasible_reward=infeasible_reward)
+    slope_range, slip_range = _check_processes(slip_mode, initial_mechanism, slope_range,
+                                               slip_range)
+    e_range, h_range, safety_e, safety_h = _mechanism_box(model.vehicle, eccentricity_range,
+                                                          hook_height_range)
+    f_load, limit = _front_load_task(front_load_fraction, cost_limit, random_soil, terminate)
+    spacing = _check_knot_spacing(terrain_knot_spacing)
+
     grid = TableGrid.covering(slope_range, slip_range, e_range, h_range, safety_e, safety_h,
                               spacing=spacing_override)
     directory = Path(cache_dir) if cache_dir is not None else None
-    # With a front-load constraint the safety box plays no part (no snap, no box cost).
-    can_leave = f_load is None and (e_range[0] < safety_e[0] or e_range[1] > safety_e[1]
-                                    or h_range[0] < safety_h[0] or h_range[1] > safety_h[1])
     # The info's optimum is the task's own: beyond the safety box when the mechanism can
     # leave it without ending the episode (then T_D there is worth T_D - penalty).
-    penalty_n = values["safety_penalty"] * weight
-    own_optimum = can_leave and not terminate
-
+    own_optimum = (can_leave_box(f_load, e_range, h_range, safety_e, safety_h)
+                   and not terminate)
+    penalty_n = values["safety_penalty"] * float(model.vehicle.weight)
     flat_of = TaskFlat(own_optimum, (e_range, h_range), penalty_n, directory, f_load)
-
-    pool = None
-    table = None
-    task_values = None
+    table, pool, task_values = None, None, None
     if random_soil:
-        spread = SOIL_SPREAD if soil_spread is None else dict(soil_spread)
-        key = (model_identity(model), pool_size, pool_seed, tuple(sorted(spread.items())),
-               tuple(map(tuple, grid.spec().values())), own_optimum, penalty_n)
-        factory = _model_factory(model)
-
-        def make_pool() -> SoilPool:
-            soils = draw_soil_pool(model.front_soil, model.rear_soil, pool_size, pool_seed,
-                                   spread)
-            return SoilPool(soils, factory, grid, directory, flat_of=flat_of,
-                            same_as=None if own_optimum else SAME_AS)
-
-        pool = get_pool(key, make_pool)
+        pool = _soil_pool(model, grid, directory, flat_of, pool_size, pool_seed, soil_spread)
         interpolator = pool.interpolator
     else:
-        table = get_table(model, grid, directory)
-        task_values = flat_of.values(table, model)
-        flat = flat_of(table, model)
-        interpolator = (table.interpolator if flat is table.flat
-                        else Interpolator(grid, flat))
-    ou_std = OU_STD_FRACTION * (slip_range[1] - slip_range[0])
-    ou_sigma = ou_std * math.sqrt(1.0 - (1.0 - OU_THETA) ** 2)
-    margin = CLINOMETER_MARGIN
-    low = np.array([slope_range[0] - margin, 0.0, e_range[0], h_range[0]], dtype=np.float32)
-    high = np.array([slope_range[1] + margin, 1.0, e_range[1], h_range[1]], dtype=np.float32)
+        table, interpolator, task_values = _one_table(model, grid, directory, flat_of)
     return Setup(
-        model=model, weight=weight, wheel_speed=float(vehicle.rear_peripheral_speed),
-        exact=exact, clinometer_noise=values["clinometer_noise"],
-        slip_noise=values["slip_noise"], slope_range=slope_range, slip_range=slip_range,
+        model=model, exact=exact, slope_range=slope_range, slip_range=slip_range,
         slip_mode=slip_mode, eccentricity_range=e_range, hook_height_range=h_range,
         safety_eccentricity_range=safety_e, safety_hook_height_range=safety_h,
-        eccentricity_rate=values["eccentricity_rate"],
-        hook_height_rate=values["hook_height_rate"],
-        safety_penalty=values["safety_penalty"], terminate_on_safety_violation=terminate,
-        infeasible_reward=values["infeasible_reward"], initial_mechanism=initial_mechanism,
+        terminate_on_safety_violation=terminate, initial_mechanism=initial_mechanism,
         terrain_knot_spacing=spacing, grid=grid, table=table, pool=pool,
         interpolator=interpolator,
-        observation_space=spaces.Box(low, high, dtype=np.float32),
+        observation_space=_observation_space(slope_range, e_range, h_range),
         action_space=spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32),
-        ou_sigma=ou_sigma, can_leave_box=can_leave,
-        front_load_fraction=f_load,
-        front_load_tolerance=(_cost_tolerance() if f_load is not None else 0.0),
-        front_load_threshold=((f_load - _cost_tolerance()) * weight if f_load is not None
-                              else -math.inf),
-        cost_limit=limit, task_optimum_values=(None if task_values is None
-                                               else task_values[..., :3].copy()),
+        front_load_fraction=f_load, cost_limit=limit,
+        task_optimum_values=None if task_values is None else task_values[..., :3].copy(),
+        **values,
     )
-
-
-def _cost_tolerance() -> float:
-    from slope_env.model.constrained import DEFAULT_COST_TOLERANCE
-
-    return DEFAULT_COST_TOLERANCE

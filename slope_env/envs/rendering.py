@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ._core import Setup
+from ._setup import Setup
 
 W_ARROW_CM = 35.0  # length of the weight arrow
 TD_ARROW_CM_PER_N = 35.0 / 300.0  # T_D arrow scale (300 N -> 35 cm)

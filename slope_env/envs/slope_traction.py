@@ -9,30 +9,29 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from . import _core
-from ._core import (
-    CH,
-    CONTROL_PERIOD,
-    S_PAIR,
-    STREAMS,
-    Setup,
+from ._checks import check_action, check_reset_options, check_seed
+from ._core import HEADER, S_PAIR, STREAMS, last_state, reset_draws, terrain_slope
+from ._noise import normal_pair
+from ._scalar_rules import (
+    advance_knots,
     clinometer,
-    last_state,
+    exact_channels,
     move_mechanism,
     next_slip,
-    normal_pair,
     outcome,
     slip_meter,
+    snap_to_limits,
 )
-from ._setup import TaskMethods
-from .table import ResponseTable
+from ._setup import CONTROL_PERIOD, Setup, TaskAttributes, make_setup
+from .table.build import ResponseTable
+from .table.grid import CH
 
 __all__ = ["SlopeTractionEnv"]
 
 _INCL = CH["inclination"]
 
 
-class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
+class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     r"""
     ## Description
 
@@ -275,12 +274,10 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode={render_mode!r}: must be one of "
                              f"{self.metadata['render_modes']} or None")
         self.render_mode = render_mode
-        self._kwargs = dict(kwargs)
-        self.setup: Setup = _core.make_setup(**kwargs)
+        self.setup: Setup = make_setup(**kwargs)
         s = self.setup
         self.observation_space = s.observation_space
         self.action_space = s.action_space
-        _core.expose(self, s)
         self._renderer = None
         self._soil = 0
         self._offset = 0
@@ -313,9 +310,9 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         s = self.setup
         # Check everything before touching the generator: a failed reset seeds nothing.
-        opts = _core.check_reset_options(s, options)
-        super().reset(seed=_core.check_seed(seed))
-        d = _core.reset_draws(s, self.np_random.random(_core.HEADER), opts)
+        opts = check_reset_options(s, options)
+        super().reset(seed=check_seed(seed))
+        d = reset_draws(s, self.np_random.random(HEADER), opts)
         self._key = d.key
         self._terrain_c, self._terrain_r = d.centre, d.radius
         self._knot_k, self._knot_a, self._knot_b = 0, d.knot_a, d.knot_b
@@ -325,7 +322,7 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
             self._soil = d.soil
             s.pool.table(self._soil)
             self._offset = self._soil * s.pool.n_nodes
-        self.eccentricity, self.hook_height = d.eccentricity, d.hook_height
+        self.eccentricity, self.hook_height = snap_to_limits(s, d.eccentricity, d.hook_height)
         self.position = 0.0
         self.steps = 0
         self.slope = d.slope
@@ -344,11 +341,11 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
         if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
             a0, a1 = action.tolist()
             if not (math.isfinite(a0) and math.isfinite(a1)):
-                _core.check_action(action, (2,))  # raises, naming the action
+                check_action(action, (2,))  # raises, naming the action
             a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)
             a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
         else:
-            a0, a1 = _core.check_action(action, (2,)).tolist()
+            a0, a1 = check_action(action, (2,)).tolist()
         s = self.setup
         # The action sets the mechanism for the control period (rate-limited).
         self.eccentricity, self.hook_height = move_mechanism(
@@ -394,9 +391,9 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
             return self._terrain_c
         u = x * self._inv_knot_spacing
         if u >= self._knot_k + 1:  # crossed a knot (every ~35 steps)
-            self._knot_k, self._knot_a, self._knot_b = _core.advance_knots(
+            self._knot_k, self._knot_a, self._knot_b = advance_knots(
                 self._key, self._knot_k, self._knot_a, self._knot_b, u)
-        return _core.terrain_slope(self._terrain_c, self._terrain_r, self._knot_a,
+        return terrain_slope(self._terrain_c, self._terrain_r, self._knot_a,
                                    self._knot_b, u - self._knot_k)
 
     def _draw_pair(self) -> None:
@@ -410,7 +407,7 @@ class SlopeTractionEnv(TaskMethods, gym.Env[np.ndarray, np.ndarray]):
         s = self.setup
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
         v = self._scalar(slope, slip, e, h, self._offset)
-        infeasible = (_core.exact_channels(s, v, self._soil, slope, slip, e, h) if s.exact
+        infeasible = (exact_channels(s, v, self._soil, slope, slip, e, h) if s.exact
                       else None)
         reward, terminated, info = outcome(s, v, slope, slip, e, h, infeasible)
         if s.pool is not None:

@@ -10,15 +10,33 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import _core
-from ._core import CH, INFO_KEYS, Setup
-from ._setup import TaskMethods
-from .table import ResponseTable
+from ._checks import check_action, check_reset_options, check_seed
+from ._core import (
+    HEADER,
+    INFO_KEYS,
+    S_PAIR,
+    STREAMS,
+    advance_knots,
+    clinometer,
+    exact_channels,
+    last_state,
+    move_mechanism,
+    next_slip,
+    outcome,
+    reset_draws,
+    slip_meter,
+    snap_to_limits,
+    terrain_slope,
+)
+from ._noise import normal_pair
+from ._setup import CONTROL_PERIOD, Setup, TaskAttributes, make_setup
+from .table.build import ResponseTable
+from .table.grid import CH
 
 __all__ = ["SlopeTractionVectorEnv"]
 
 
-class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
+class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
     """``num_envs`` copies of :class:`~slope_env.envs.SlopeTractionEnv`, batched.
 
     Same keywords, spaces, rewards, ``info`` keys and episode processes as the single
@@ -66,14 +84,12 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         self.num_envs = int(num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
-        self._kwargs = dict(kwargs)
-        self.setup: Setup = _core.make_setup(**kwargs)
+        self.setup: Setup = make_setup(**kwargs)
         s = self.setup
         self.single_observation_space = s.observation_space
         self.single_action_space = s.action_space
         self.observation_space = batch_space(s.observation_space, self.num_envs)
         self.action_space = batch_space(s.action_space, self.num_envs)
-        _core.expose(self, s)
         n = self.num_envs
         self._interp = s.interpolator
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -126,16 +142,11 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
 
     @property
     def table(self) -> ResponseTable:
-        """The response table (randomised soil: of copy 0's soil; see ``tables``)."""
+        """The response table (randomised soil: of copy 0's soil)."""
         s = self.setup
         if s.pool is not None:
             return s.pool.table(int(self.soil_index[0]))
         return s.table  # type: ignore[return-value]
-
-    def table_of(self, k: int) -> ResponseTable:
-        """The response table of copy ``k``'s current soil."""
-        s = self.setup
-        return s.pool.table(int(self.soil_index[k])) if s.pool is not None else s.table
 
     # -- Gymnasium API ------------------------------------------------------------
     def __len__(self) -> int:
@@ -149,13 +160,13 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         if seed is None:
             seeds: list[int | None] = [None] * n
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool | np.bool_):
-            base = _core.check_seed(seed)
+            base = check_seed(seed)
             seeds = [base + k for k in range(n)]  # type: ignore[operator]
         else:
             if isinstance(seed, str | bytes) or not hasattr(seed, "__len__"):
                 raise ValueError(f"seed={seed!r}: must be None, an int >= 0 or a list of "
                                  f"{n} of them")
-            seeds = [_core.check_seed(v, f"seed[{k}]") for k, v in enumerate(seed)]
+            seeds = [check_seed(v, f"seed[{k}]") for k, v in enumerate(seed)]
             if len(seeds) != n:
                 raise ValueError(f"reset(seed=list) needs {n} seeds, got {len(seeds)}")
         options = dict(options) if options else {}
@@ -170,7 +181,7 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
             if not self._have_state and not mask.all():
                 raise error.ResetNeeded("the first reset must reset every copy")
             idx = np.flatnonzero(mask)
-        opts = _core.check_reset_options(self.setup, options)
+        opts = check_reset_options(self.setup, options)
         if isinstance(seed, int | np.integer):
             self._np_random, self._np_random_seed = seeding.np_random(int(seed))
         for k in idx:
@@ -187,13 +198,13 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
     def step(self, actions):
         if not self._have_state:
             raise error.ResetNeeded("call reset() before step()")
-        a = _core.check_action(actions, (self.num_envs, 2), "actions")
+        a = check_action(actions, (self.num_envs, 2), "actions")
         mode = self.autoreset_mode
         # The control period: T_D acts at the slope and slip each controller observed,
         # with the mechanism it set; then the world moves and the sensors read the new
         # slope and slip (the body pitch lags one period). Same order as the single env.
         x = self._x
-        x[2], x[3] = _core.move_mechanism(self.setup, x[2], x[3], a[:, 0], a[:, 1])
+        x[2], x[3] = move_mechanism(self.setup, x[2], x[3], a[:, 0], a[:, 1])
         reward, terminated, info, inclination = self._evaluate()
         if mode == AutoresetMode.NEXT_STEP:
             done = self._prev_done
@@ -261,7 +272,7 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         frames = []
         for k in range(self.num_envs):
             info = {key: float(last["info"][key][k]) for key in INFO_KEYS}
-            frames.append(self._renderer.frame(_core.last_state(
+            frames.append(self._renderer.frame(last_state(
                 info, float(last["inclination"][k]), float(last["measured_slope"][k]))))
         return tuple(frames)
 
@@ -290,19 +301,19 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
     def _slope_at(self, x: np.ndarray) -> np.ndarray:
         """Terrain slope of every copy at positions x [cm] (see the single env)."""
         u = x * self._inv_knot_spacing
-        k, a, b = _core.advance_knots(self._key, self._knot_k, self._knot_a, self._knot_b, u)
-        return _core.terrain_slope(self._c, self._r, a, b, u - k)
+        k, a, b = advance_knots(self._key, self._knot_k, self._knot_a, self._knot_b, u)
+        return terrain_slope(self._c, self._r, a, b, u - k)
 
     def _reset_envs(self, idx: np.ndarray, opts: dict[str, float]) -> None:
         s = self.setup
-        hdr = np.empty((len(idx), _core.HEADER))
+        hdr = np.empty((len(idx), HEADER))
         for j, k in enumerate(idx):
             rng = self._rngs[k]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[k] = rng
-            hdr[j] = rng.random(_core.HEADER)
-        d = _core.reset_draws(s, hdr, opts)
+            hdr[j] = rng.random(HEADER)
+        d = reset_draws(s, hdr, opts)
         self._key[idx] = d.key
         self._knot_k[idx] = 0
         self._knot_a[idx], self._knot_b[idx] = d.knot_a, d.knot_b
@@ -313,13 +324,14 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
             s.pool.ensure(d.soil)
             self.soil_index[idx] = d.soil
             self._offset[idx] = d.soil * s.pool.n_nodes
-        self.eccentricity[idx], self.hook_height[idx] = d.eccentricity, d.hook_height
+        self.eccentricity[idx], self.hook_height[idx] = snap_to_limits(
+            s, d.eccentricity, d.hook_height)
         self.position[idx] = 0.0
         self.steps[idx] = 0
         self.slope[idx] = d.slope
         self._any_slip_fixed = bool(self._slip_fixed.any())
         if self._need_pair:
-            za, zb = _core.normal_pair(self._key[idx], np.full(len(idx), _core.S_PAIR))
+            za, zb = normal_pair(self._key[idx], np.full(len(idx), S_PAIR))
             self._pair[0][idx], self._pair[1][idx] = za, zb
 
     def _move(self) -> None:
@@ -328,12 +340,12 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         s = self.setup
         x = self._x
         slip = x[1].copy()
-        self.position += s.wheel_speed * _core.CONTROL_PERIOD * (1.0 - slip)
+        self.position += s.wheel_speed * CONTROL_PERIOD * (1.0 - slip)
         self.steps += 1
         x[0] = self._slope_at(self.position)
         if self._need_pair:
-            self._pair = _core.normal_pair(self._key, self.steps * _core.STREAMS + _core.S_PAIR)
-        new = _core.next_slip(s, slip, self._pair[1], self._key, self.steps)
+            self._pair = normal_pair(self._key, self.steps * STREAMS + S_PAIR)
+        new = next_slip(s, slip, self._pair[1], self._key, self.steps)
         x[1] = np.where(self._slip_fixed, slip, new) if self._any_slip_fixed else new
 
     def _evaluate(self):
@@ -342,16 +354,16 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         s = self.setup
         state = self._x.copy()  # the info arrays must not change with later steps
         v = self._interp.batch4(state, self._offset if s.pool is not None else 0)
-        infeasible = (_core.exact_channels(s, v, self.soil_index, *state) if s.exact
+        infeasible = (exact_channels(s, v, self.soil_index, *state) if s.exact
                       else None)
-        reward, terminated, info = _core.outcome(s, v, *state, infeasible=infeasible)
+        reward, terminated, info = outcome(s, v, *state, infeasible=infeasible)
         if s.pool is not None:
             info["soil_index"] = self.soil_index.copy()
         if self._info_masks is None:  # the keys are fixed per env
             self._info_masks = {"_" + key: self._mask_true for key in info}
         info.update(self._info_masks)
         incl = v[CH["inclination"]]
-        self._last = _core.last_state(info, incl, None)
+        self._last = last_state(info, incl, None)
         return reward, terminated, info, incl
 
     def _observe(self, inclination: np.ndarray) -> np.ndarray:
@@ -360,7 +372,7 @@ class SlopeTractionVectorEnv(TaskMethods, VectorEnv):
         s = self.setup
         state = self._x
         obs = state.T.astype(np.float32, order="C")
-        obs[:, 0] = _core.clinometer(s, state[0], inclination, self._pair[0])
+        obs[:, 0] = clinometer(s, state[0], inclination, self._pair[0])
         if s.slip_noise:
-            obs[:, 1] = _core.slip_meter(s, state[1], self._key, self.steps)
+            obs[:, 1] = slip_meter(s, state[1], self._key, self.steps)
         return obs

@@ -9,7 +9,7 @@ import pytest
 
 import slope_env  # noqa: F401
 from slope_env.envs import SlopeTractionEnv
-from slope_env.envs._core import SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT
+from slope_env.envs._setup import SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT
 
 
 def _setpoint_action(obs, target, rates, dtype=np.float32):

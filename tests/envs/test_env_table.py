@@ -17,11 +17,11 @@ from slope_env.envs.table import (
     ResponseTable,
     TableCacheWarning,
     TableGrid,
-    _aligned_axis,
     get_table,
     prune_cache,
     table_key,
 )
+from slope_env.envs.table.grid import aligned_axis
 
 GRID = TableGrid.covering((0.0, math.pi / 18), (0.05, 0.40), (-1 / 6, 1 / 6), (0.0, 35.0))
 WIDE = TableGrid.covering((0.0, math.pi / 18), (0.05, 0.40), (-0.3, 0.3), (0.0, 60.0))
@@ -39,7 +39,7 @@ def test_axes_put_safety_limits_on_nodes():
             assert np.min(np.abs(e - v)) < 1e-12
         assert np.min(np.abs(h - 35.0)) < 1e-9 and np.min(np.abs(h)) < 1e-12
     assert np.diff(WIDE.nodes(2)).max() <= TableGrid.SPACING["eccentricity"] + 1e-12
-    lo, hi, n = _aligned_axis(0.0, 1.0, 0.3, must_include=(0.5,))
+    lo, hi, n = aligned_axis(0.0, 1.0, 0.3, must_include=(0.5,))
     assert (lo, hi) == (0.0, 1.0) and n == 5  # spacing 0.25 puts 0.5 on a node
 
 

@@ -12,8 +12,6 @@ Modules: :mod:`.grid` (channels, :class:`TableGrid`), :mod:`.interpolation`
 LRU pruning, keys, the one in-process memo). The names below are the public API.
 """
 
-from slope_env.model.retry import NUDGES, robust_solve
-
 from .build import (
     TABLE_FORMAT,
     Optimiser,
@@ -33,7 +31,7 @@ from .cache import (
     model_identity,
     prune_cache,
 )
-from .grid import CH, CHANNELS, MODEL_CHANNELS, OPTIMUM_CHANNELS, TableGrid, _aligned_axis
+from .grid import CH, CHANNELS, MODEL_CHANNELS, OPTIMUM_CHANNELS, TableGrid
 from .interpolation import Interpolator
 
 __all__ = [
@@ -41,5 +39,4 @@ __all__ = [
     "Interpolator", "TableCacheWarning", "TractionModelLike", "Optimiser", "cache_dir",
     "cache_max_bytes", "prune_cache", "model_identity", "table_key", "get_table",
     "box_optimum", "default_optimiser", "clear_memory", "TABLE_FORMAT", "CACHE_MAX_MB",
-    "robust_solve", "NUDGES", "_aligned_axis",
 ]

@@ -68,8 +68,8 @@ def check_spacing(spacing: Mapping[str, Any] | None) -> dict[str, float]:
     return out
 
 
-def _aligned_axis(lo: float, hi: float, target: float, must_include: Sequence[float] = ()
-                  ) -> tuple[float, float, int]:
+def aligned_axis(lo: float, hi: float, target: float, must_include: Sequence[float] = ()
+                 ) -> tuple[float, float, int]:
     """(lo, hi, n_nodes) of a uniform axis with spacing <= ``target``.
 
     If possible the spacing is chosen so that every value of ``must_include`` (e.g. the
@@ -139,10 +139,10 @@ class TableGrid:
         e_lo, e_hi = eccentricity_range
         h_lo, h_hi = hook_height_range
         return cls(
-            slope=_aligned_axis(s_lo, s_hi, sp["slope"]),
-            slip_ratio=_aligned_axis(i_lo, i_hi, sp["slip_ratio"]),
-            eccentricity=_aligned_axis(e_lo, e_hi, sp["eccentricity"], safety_eccentricity),
-            hook_height=_aligned_axis(h_lo, h_hi, sp["hook_height"], safety_hook_height),
+            slope=aligned_axis(s_lo, s_hi, sp["slope"]),
+            slip_ratio=aligned_axis(i_lo, i_hi, sp["slip_ratio"]),
+            eccentricity=aligned_axis(e_lo, e_hi, sp["eccentricity"], safety_eccentricity),
+            hook_height=aligned_axis(h_lo, h_hi, sp["hook_height"], safety_hook_height),
             safety_eccentricity=tuple(map(float, safety_eccentricity)),
             safety_hook_height=tuple(map(float, safety_hook_height)),
         )
