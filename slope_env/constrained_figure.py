@@ -32,8 +32,9 @@ from .model.constrained import (
 __all__ = ["make_figures", "main"]
 
 DEG = 180.0 / math.pi
-# the issue's three points (slope rad, slip) and its 37 × 31 grid "optima" there
-ISSUE_POINTS = ((0.0, 0.08, (0.267, 20.0)), (5 / DEG, 0.20, (0.250, 12.0)),
+# three (slope rad, slip) points and the best (e, H) of a 37 × 31 grid there
+# (docs/constrained.md: grid nodes on the flat ridge, not optima)
+GRID_POINTS = ((0.0, 0.08, (0.267, 20.0)), (5 / DEG, 0.20, (0.250, 12.0)),
                 (10 / DEG, 0.20, (0.267, 50.0)))
 
 
@@ -120,7 +121,7 @@ def make_figures(out_dir: Path = Path("docs"), model: TractionModel | None = Non
     # the ridge in the (e, H) plane
     ax = axes[1, 2]
     hooks = np.linspace(0.0, 60.0, 61)
-    for c, (b, s, grid_pt) in zip(("C0", "C1", "C2"), ISSUE_POINTS, strict=True):
+    for c, (b, s, grid_pt) in zip(("C0", "C1", "C2"), GRID_POINTS, strict=True):
         e_line = _ridge_line(model, b, s, f, hooks)
         o = constrained_optimum(model, b, s, f)
         ax.plot(e_line, hooks, c, label=f"β = {b * DEG:.0f}°, i = {s:.2f}: "
@@ -144,7 +145,7 @@ def make_figures(out_dir: Path = Path("docs"), model: TractionModel | None = Non
     fig, ax = plt.subplots(figsize=(7, 4.6))
     e = np.linspace(*model.vehicle.eccentricity_range, 37)[:, None]
     h = np.linspace(*model.vehicle.hook_height_range, 31)[None, :]
-    for c, (b, s, _) in zip(("C0", "C1", "C2"), ISSUE_POINTS, strict=True):
+    for c, (b, s, _) in zip(("C0", "C1", "C2"), GRID_POINTS, strict=True):
         st = model.solve(b, e, h, s, on_infeasible="flag")
         ok = st.feasible
         ax.scatter(st.front_load[ok] / W, st.tractive_effort[ok], s=3, color=c,

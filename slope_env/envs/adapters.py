@@ -44,7 +44,7 @@ def termination_codes(reasons: np.ndarray) -> np.ndarray:
 class NumericInfo(VectorWrapper):
     """Every ``info`` value numeric: ``termination_reason`` -> ``termination_code`` (int).
 
-    The mask ``_termination_code`` is the old ``_termination_reason``; ``final_info``
+    The mask ``_termination_code`` is the wrapped env's ``_termination_reason``; ``final_info``
     (``SAME_STEP`` autoreset) is converted the same way. ``autoreset_mode`` is the wrapped
     env's (TorchRL reads it to check the mode).
     """

@@ -26,7 +26,7 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionWide-v0": {"eccentricity_range": (-0.30, 0.30),
                              "hook_height_range": (0.0, 60.0), "safety_penalty": 0.1},
     "SlopeTractionRandomSoil-v0": {"random_soil": True},
-    # The constrained task (issue 10): the wide mechanism range, the paper's safety box
+    # The constrained task: the wide mechanism range, the paper's safety box
     # replaced by the physical limit W_f >= f W (f = 0.2 =
     # slope_env.model.constrained.DEFAULT_FRONT_LOAD_FRACTION, docs/constrained.md);
     # info["cost"] = 1 where W_f < (f - 0.002) W, at most cost_limit per 200-step episode.
@@ -39,7 +39,7 @@ ENV_IDS: dict[str, dict] = {
 #: of 0.99 (untuned vehicle = 0, oracle = 1) on the seeded 100-episode benchmark suite of
 #: ``evaluate.py`` (measured 2026-12-16: oracle 3.006 / untuned -8.013 on the default and
 #: the wide task, 4.296 / -7.285 with randomised soil). The paper's rule stays below it
-#: (2.437, 3.820); the README's PPO reaches it. SlopeTractionStable-v0: oracle 6.931 /
+#: (2.437, 3.820); the PPO of docs/results.md reaches it. SlopeTractionStable-v0: oracle 6.931 /
 #: untuned -8.013 (its threshold 6.78); the paper's rule 2.437, the front-load tracker
 #: 6.775 (0.9896) stay below it.
 REWARD_THRESHOLDS: dict[str, float] = {

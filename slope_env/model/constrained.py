@@ -1,4 +1,4 @@
-"""The optimum under a front-axle-load constraint W_f >= f W (issue 10, the constrained task).
+"""The optimum under a front-axle-load constraint W_f >= f W (the constrained task).
 
 The paper's safety box (|e| <= 1/6, 0 <= H <= 35 cm, §3, §4 of [1]_) stands in for a
 physical limit the model already has: the front axle load W_f of eqs (6), (7). W_f -> 0 is

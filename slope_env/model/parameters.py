@@ -52,7 +52,7 @@ def _finite(obj: object) -> None:
     """Every numeric field (and every entry of a tuple field) a finite real number,
     stored as a Python float; a ValueError naming the field otherwise.
 
-    Numbers of any type count: ``np.float32('inf')`` is not a ``float`` and used to slip
+    Numbers of any type count: ``np.float32('inf')`` is not a ``float`` and would slip
     past an ``isinstance(v, float)`` test, so the check converts with ``float()`` first.
     """
     for f in dataclasses.fields(obj):
