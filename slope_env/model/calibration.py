@@ -33,7 +33,7 @@ from .claims import (
     P5_BAND,
     P5_TOL,
     P6_TOL,
-    _band_distance,
+    band_distance,
     fit_targets,
 )
 from .parameters import ModelOptions
@@ -49,8 +49,8 @@ def misses(model: TractionModel) -> dict:
     t = fit_targets(model)
     return {
         "P3": (t["P3"] / P3_TARGET - 1.0) / P3_TOL,
-        "P4": float(np.max(_band_distance(t["P4"], P4_BAND))) / 0.05,
-        "P5": float(np.max(_band_distance(t["P5"], P5_BAND))) / P5_TOL,
+        "P4": float(np.max(band_distance(t["P4"], P4_BAND))) / 0.05,
+        "P5": float(np.max(band_distance(t["P5"], P5_BAND))) / P5_TOL,
         "P6": t["P6"] / P6_TOL,
         "values": t,
     }

@@ -15,7 +15,7 @@ import numpy as np
 from .optima import find_first_root, max_slope, max_tractive_effort, optimum_design
 from .vehicle import TractionModel
 
-__all__ = ["ClaimResult", "evaluate_claims", "fit_targets", "PI36", "PI18",
+__all__ = ["ClaimResult", "evaluate_claims", "fit_targets", "band_distance", "PI36", "PI18",
            "P3_TARGET", "P4_BAND", "P5_BAND", "P7_TARGET"]
 
 PI36, PI18 = np.pi / 36, np.pi / 18
@@ -94,7 +94,8 @@ def fit_targets(model: TractionModel) -> dict:
     }
 
 
-def _band_distance(x, band):
+def band_distance(x, band):
+    """How far ``x`` lies outside the interval ``band`` = (low, high) (0 inside)."""
     x = np.asarray(x, float)
     return np.maximum(0.0, np.maximum(band[0] - x, x - band[1]))
 
@@ -130,10 +131,10 @@ def evaluate_claims(model: TractionModel, n_slopes: int = 5) -> list[ClaimResult
     out.append(ClaimResult(
         "P4", "T_D peaks at i_rd ≈ 15–20 % (e = 1/6, H = 15 cm, several beta; §5)",
         list(P4_BAND), t["P4"], "peak slip within 10–25 % at every slope",
-        bool(np.all(_band_distance(t["P4"], P4_ACCEPT) == 0)),
+        bool(np.all(band_distance(t["P4"], P4_ACCEPT) == 0)),
         {"slopes_rad": t["P4_slopes"]}))
 
-    dist5 = _band_distance(t["P5"], P5_BAND)
+    dist5 = band_distance(t["P5"], P5_BAND)
     out.append(ClaimResult(
         "P5", "front skid in unpowered rolling −5.2 % … −7.5 % over e at beta = pi/36, "
         "H = 35 cm (§3)",
