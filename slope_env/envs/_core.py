@@ -82,8 +82,9 @@ _EU, _HU, _TU = (CH_UNCONSTRAINED[k] for k in ("e_opt_unconstrained", "H_opt_unc
 
 
 # ---- elementwise helpers on arrays ----------------------------------------------------
-def _clip(x, lo: float, hi: float):
-    return np.minimum(np.maximum(x, lo), hi)  # two ufuncs: ~5x faster than np.clip
+def _clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    out = np.maximum(x, lo)  # two ufuncs: ~5x faster than np.clip on small arrays
+    return np.minimum(out, hi, out=out)
 
 
 def _snap(x, lo: float, hi: float, tol: float):
@@ -263,9 +264,9 @@ def termination_reason(infeasible, terminated, front_load, rear_load):
     """Per copy: ``""`` (not terminating), ``"front_axle_unloaded"`` /
     ``"rear_axle_unloaded"`` (the model's axle load <= 0) or ``"safety_limit"`` (an
     object array)."""
-    if not np.any(terminated):
-        return _no_reasons(np.shape(terminated))
-    reason = np.full(np.shape(terminated), "", dtype=object)
+    if not terminated.any():
+        return _no_reasons(terminated.shape)
+    reason = np.full(terminated.shape, "", dtype=object)
     reason[terminated] = "safety_limit"
     reason[infeasible & (front_load <= rear_load)] = "front_axle_unloaded"
     reason[infeasible & (front_load > rear_load)] = "rear_axle_unloaded"
@@ -306,8 +307,8 @@ def outcome(setup: Setup, v, slope, slip, eccentricity, hook_height, infeasible=
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
     if s.front_load_fraction is not None:
         violates = ~(wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
-        cost = np.asarray(violates | infeasible, dtype=np.float64)
-        terminated = np.array(infeasible)
+        cost = (violates | infeasible).astype(np.float64)
+        terminated = infeasible.copy()
         reward = td / s.weight - s.safety_penalty * cost if s.safety_penalty else td / s.weight
         regret = v[_TO] - td
     else:
@@ -315,9 +316,9 @@ def outcome(setup: Setup, v, slope, slip, eccentricity, hook_height, infeasible=
         terminated = infeasible | (outside & s.terminate_on_safety_violation)
         penalty = s.safety_penalty * outside
         reward = td / s.weight - penalty if s.can_leave_box else td / s.weight
-        cost = np.asarray(outside | infeasible, dtype=np.float64)
+        cost = (outside | infeasible).astype(np.float64)
         regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
-    if np.any(infeasible):
+    if infeasible.any():
         reward = np.where(infeasible, s.infeasible_reward, reward)
     reason = termination_reason(infeasible, terminated, wf, wr)
     return reward, terminated, step_info(s, v, slope, slip, eccentricity, hook_height,
