@@ -184,11 +184,7 @@ def structure_problems(package: str, root: Path = ROOT) -> list[str]:
     return problems
 
 
-@pytest.mark.parametrize("package", [
-    pytest.param("slope_env", marks=pytest.mark.xfail(
-        strict=False, reason="slope_env shims removed on branch house-envs")),
-    "agents",
-])
+@pytest.mark.parametrize("package", ["slope_env", "agents"])
 def test_package_structure(package):
     problems = structure_problems(package)
     assert not problems, "\n".join(problems)

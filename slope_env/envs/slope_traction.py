@@ -104,7 +104,7 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     on which the model says the vehicle cannot run gives `infeasible_reward` (-1).
 
     The constrained task keeps r = T_D / W and reports the cost separately (its default
-    `safety_penalty` is 0): a constrained learner (PPO-Lagrangian, `agents/lagrangian.py`)
+    `safety_penalty` is 0): a constrained learner (PPO-Lagrangian, `agents/training/lagrangian.py`)
     prices the cost itself, and a fixed penalty would make the benchmark's return depend on
     an arbitrary exchange rate between newtons and violations. `safety_penalty > 0`
     subtracts `safety_penalty · cost` for "PPO with a penalty".
