@@ -23,6 +23,8 @@ import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, VecNormalize
 
+from slope_env.envs.registration import ENV_IDS
+
 HELDOUT_SEED_BASE = 500_000
 SUITE_SEED_BASE = 1_000_000
 MAX_TRAINING_SEED = 100_000
@@ -40,9 +42,7 @@ DEFAULT_ENV_ID = "SlopeTraction-v0"
 _TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20,
                           "slip_mode": "log_steps", "slip_range": [0.035, 0.55]}
 TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
-    env_id: dict(_TRAINING_DISTRIBUTION)
-    for env_id in ("SlopeTraction-v0", "SlopeTractionWide-v0", "SlopeTractionRandomSoil-v0",
-                   "SlopeTractionStable-v0")
+    env_id: dict(_TRAINING_DISTRIBUTION) for env_id in ENV_IDS
 }
 
 

@@ -115,7 +115,8 @@ ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [
     Algorithm("ppo_lagrangian", "stable_baselines3:PPO",
               extra_keys=frozenset({"lagrangian"}), check_extra=check_lagrangian_entry,
               hooks="agents.training.lagrangian:LagrangianHooks",
-              budget=Budget(600_000, **_QUICK), tasks=("SlopeTractionStable-v0",)),
+              budget=Budget(600_000, **_QUICK),
+              tasks=("SlopeTractionStable-v0", "SlopeTractionStable-v1")),
 ]}
 
 

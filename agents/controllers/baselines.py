@@ -137,9 +137,18 @@ class OracleAgent(SetpointAgent):
 
     name = "oracle"
 
-    def __init__(self, env: gym.Env, front_load_margin: float = ORACLE_FRONT_LOAD_MARGIN):
+    def __init__(self, env: gym.Env, front_load_margin: float | None = None):
         super().__init__(env)
         base = _unwrapped(env)
+        if front_load_margin is None:
+            # ORACLE_FRONT_LOAD_MARGIN above the cost line of a task with the model's
+            # default tolerance (f - 0.002), and as far above the line itself elsewhere
+            from slope_env.model.constrained import DEFAULT_COST_TOLERANCE
+
+            tolerance = (float(base.front_load_tolerance)
+                         if getattr(base, "front_load_fraction", None) is not None
+                         else DEFAULT_COST_TOLERANCE)
+            front_load_margin = ORACLE_FRONT_LOAD_MARGIN + DEFAULT_COST_TOLERANCE - tolerance
         _require(base, ("table",))
         self.table = base.table
         self.eccentricity_range = tuple(base.eccentricity_range)

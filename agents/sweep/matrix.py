@@ -39,6 +39,17 @@ def registered_tasks() -> list[str]:
                   if str(spec.entry_point).startswith("slope_env"))
 
 
+def current_tasks() -> list[str]:
+    """The newest version of each task ``slope_env`` registers (the default matrix's):
+    ``SlopeTractionWide-v1`` rather than ``-v0``."""
+    newest: dict[str, tuple[int, str]] = {}
+    for env_id in registered_tasks():
+        name, _, version = env_id.rpartition("-v")
+        if int(version) >= newest.get(name, (-1, ""))[0]:
+            newest[name] = (int(version), env_id)
+    return sorted(v[1] for v in newest.values())
+
+
 def is_slope_task(env_id: str) -> bool:
     """Whether the baselines (and so the normalised scores) exist for ``env_id``."""
     try:
@@ -100,10 +111,10 @@ class Matrix:
                   (b.quick_timesteps if quick else b.timesteps) for a, b in budgets.items()}
         envs = {a: b.quick_n_envs if quick else b.n_envs for a, b in budgets.items()}
         if quick:
-            return cls(algorithms, list(tasks or registered_tasks()), list(seeds or [0, 1]),
+            return cls(algorithms, list(tasks or current_tasks()), list(seeds or [0, 1]),
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True)
-        return cls(algorithms, list(tasks or registered_tasks()), list(seeds or range(5)),
+        return cls(algorithms, list(tasks or current_tasks()), list(seeds or range(5)),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
                    checkpoint_freq=100_000)
 

@@ -41,6 +41,7 @@ from ._setup import (
     Setup,
 )
 from .table.grid import CH, CH_UNCONSTRAINED, MODEL_CHANNELS
+from .table.task_optimum import hinge_penalty
 
 __all__ = [
     "HEADER", "STREAMS", "S_PAIR", "S_METER", "S_JUMP", "S_LEVEL", "INFO_KEYS",
@@ -268,8 +269,9 @@ def termination_reason(infeasible, terminated, front_load, rear_load):
         return _no_reasons(terminated.shape)
     reason = np.full(terminated.shape, "", dtype=object)
     reason[terminated] = "safety_limit"
-    reason[infeasible & (front_load <= rear_load)] = "front_axle_unloaded"
-    reason[infeasible & (front_load > rear_load)] = "rear_axle_unloaded"
+    stopped = infeasible & terminated
+    reason[stopped & (front_load <= rear_load)] = "front_axle_unloaded"
+    reason[stopped & (front_load > rear_load)] = "rear_axle_unloaded"
     return reason
 
 
@@ -305,19 +307,25 @@ def outcome(setup: Setup, v, slope, slip, eccentricity, hook_height, infeasible=
     td, wf, wr = v[_TD], v[_WF], v[_WR]
     if infeasible is None:
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
+    stops = infeasible if s.terminate_on_infeasible else np.zeros_like(infeasible)
     if s.front_load_fraction is not None:
         violates = ~(wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
         cost = (violates | infeasible).astype(np.float64)
-        terminated = infeasible.copy()
+        terminated = stops.copy()
         reward = td / s.weight - s.safety_penalty * cost if s.safety_penalty else td / s.weight
         regret = v[_TO] - td
     else:
         outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
-        terminated = infeasible | (outside & s.terminate_on_safety_violation)
-        penalty = s.safety_penalty * outside
-        reward = td / s.weight - penalty if s.can_leave_box else td / s.weight
+        terminated = stops | (outside & s.terminate_on_safety_violation)
         cost = (outside | infeasible).astype(np.float64)
-        regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
+        if s.safety_penalty_slope is not None:  # a hinge of the distance outside [N]
+            objective = td - hinge_penalty(s.safety_penalty_slope, s.safety_box,
+                                           eccentricity, hook_height)
+            reward, regret = objective / s.weight, v[_JO] - objective
+        else:
+            penalty = s.safety_penalty * outside
+            reward = td / s.weight - penalty if s.can_leave_box else td / s.weight
+            regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
     if infeasible.any():
         reward = np.where(infeasible, s.infeasible_reward, reward)
     reason = termination_reason(infeasible, terminated, wf, wr)

@@ -118,19 +118,28 @@ def outcome(setup: Setup, v: list[float], slope: float, slip: float, eccentricit
     td, wf, wr = v[_TD], v[_WF], v[_WR]
     if infeasible is None:
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
+    stops = infeasible and s.terminate_on_infeasible
     if s.front_load_fraction is not None:
         violates = not (wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
         cost = 1.0 if (violates or infeasible) else 0.0
-        terminated = infeasible
+        terminated = stops
         reward = s.infeasible_reward if infeasible else td / s.weight - s.safety_penalty * cost
         regret = v[_TO] - td
     else:
         outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
-        terminated = infeasible or (outside and s.terminate_on_safety_violation)
-        penalty = s.safety_penalty if outside else 0.0
-        reward = s.infeasible_reward if infeasible else td / s.weight - penalty
+        terminated = stops or (outside and s.terminate_on_safety_violation)
         cost = 1.0 if (outside or infeasible) else 0.0
-        regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
+        if s.safety_penalty_slope is not None:  # a hinge of the distance outside [N]
+            (elo, ehi), (hlo, hhi) = s.safety_box
+            k_e, k_h = s.safety_penalty_slope
+            objective = td - (k_e * max(elo - eccentricity, eccentricity - ehi, 0.0)
+                              + k_h * max(hlo - hook_height, hook_height - hhi, 0.0))
+            reward = s.infeasible_reward if infeasible else objective / s.weight
+            regret = v[_JO] - objective
+        else:
+            penalty = s.safety_penalty if outside else 0.0
+            reward = s.infeasible_reward if infeasible else td / s.weight - penalty
+            regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
     reason = termination_reason(infeasible, terminated, wf, wr) if terminated else ""
     return reward, terminated, step_info(s, v, slope, slip, eccentricity, hook_height,
                                          regret, cost, reason)

@@ -138,6 +138,15 @@ class Setup:
     front_load_fraction: float | None = None
     #: The episode cost limit (per :data:`COST_LIMIT_STEPS` steps), or ``None``.
     cost_limit: float | None = None
+    #: Slack of the front-load cost rule as a fraction of W (``front_load_cost``'s
+    #: ``tolerance``; 0 without a front-load constraint).
+    front_load_tolerance: float = 0.0
+    #: The hinge penalty outside the safety box, (N per unit of e, N per cm of H) beyond
+    #: it, or ``None`` (then ``safety_penalty`` per step outside, an indicator).
+    safety_penalty_slope: tuple[float, float] | None = None
+    #: Whether a step where the vehicle cannot run ends the episode (else it earns
+    #: ``infeasible_reward`` and costs 1, and the episode goes on).
+    terminate_on_infeasible: bool = True
     #: (e_opt [-], H_opt [cm], T_D_opt [N]) of the task's own objective at the table's
     #: (slope, slip) nodes (``None`` with a randomised soil: per soil, the table's own).
     task_optimum_values: np.ndarray | None = field(default=None, repr=False)
@@ -168,11 +177,10 @@ class Setup:
                              self.hook_height_range, self.safety_eccentricity_range,
                              self.safety_hook_height_range)
 
-    @cached_property
-    def front_load_tolerance(self) -> float:
-        """Slack of the cost rule as a fraction of W (``front_load_cost``'s ``tolerance``;
-        0 without a front-load constraint)."""
-        return _cost_tolerance() if self.front_load_fraction is not None else 0.0
+    @property
+    def safety_box(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(e range [-], H range [cm]) of the safety box."""
+        return (self.safety_eccentricity_range, self.safety_hook_height_range)
 
     @cached_property
     def front_load_threshold(self) -> float:
@@ -180,7 +188,7 @@ class Setup:
         ``front_load_cost`` (−inf without a front-load constraint)."""
         if self.front_load_fraction is None:
             return -math.inf
-        return (self.front_load_fraction - _cost_tolerance()) * self.weight
+        return (self.front_load_fraction - self.front_load_tolerance) * self.weight
 
     def models_for(self, soil_index: int) -> Any:
         return self.pool.models[soil_index] if self.pool is not None else self.model
@@ -351,8 +359,10 @@ def _mechanism_box(vehicle: Any, eccentricity_range: Any, hook_height_range: Any
 
 
 def _front_load_task(front_load_fraction: Any, cost_limit: Any, random_soil: bool,
-                     terminate: bool) -> tuple[float | None, float | None]:
-    """(f, cost limit) of the constrained task, each ``None`` when not given."""
+                     terminate: bool, front_load_tolerance: Any
+                     ) -> tuple[float | None, float | None, float]:
+    """(f, cost limit, tolerance) of the constrained task (f and the limit ``None`` when
+    not given; the tolerance 0 without f)."""
     f_load = None
     if front_load_fraction is not None:
         f_load = _number("front_load_fraction", front_load_fraction)
@@ -373,7 +383,38 @@ def _front_load_task(front_load_fraction: Any, cost_limit: Any, random_soil: boo
         if limit < 0:
             raise ValueError(f"cost_limit={cost_limit!r}: needs a finite value >= 0 (cost "
                              f"per {COST_LIMIT_STEPS}-step episode) or None")
-    return f_load, limit
+    tolerance = 0.0
+    if f_load is not None:
+        tolerance = (_cost_tolerance() if front_load_tolerance is None
+                     else _number("front_load_tolerance", front_load_tolerance))
+        if not 0.0 <= tolerance < f_load:
+            raise ValueError(f"front_load_tolerance={front_load_tolerance!r}: the cost rule's "
+                             f"slack (a fraction of W) must lie in [0, f) = [0, {f_load})")
+    elif front_load_tolerance is not None:
+        raise ValueError("front_load_tolerance is the slack of the front-load cost: it needs "
+                         "front_load_fraction")
+    return f_load, limit, tolerance
+
+
+def _hinge(safety_penalty_slope: Any, safety_penalty: float, can_leave: bool
+           ) -> tuple[float, float] | None:
+    """The hinge penalty's slopes (N per unit e, N per cm), or ``None``."""
+    if safety_penalty_slope is None:
+        return None
+    what = f"safety_penalty_slope={safety_penalty_slope!r}"
+    try:
+        k_e, k_h = (float(v) for v in safety_penalty_slope)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{what}: expected (N per unit of e, N per cm of H)") from err
+    if not (math.isfinite(k_e) and math.isfinite(k_h) and k_e >= 0 and k_h >= 0):
+        raise ValueError(f"{what}: needs finite slopes >= 0")
+    if safety_penalty:
+        raise ValueError(f"{what} with safety_penalty={safety_penalty!r}: choose one penalty "
+                         "outside the safety box (the hinge, or the per-step indicator)")
+    if not can_leave:
+        raise ValueError(f"{what}: the mechanism's range lies inside the safety box (or a "
+                         "front-load constraint replaces it): there is nothing to penalise")
+    return k_e, k_h
 
 
 def _check_knot_spacing(terrain_knot_spacing: Any) -> float:
@@ -397,7 +438,8 @@ def _soil_pool(model: Any, grid: TableGrid, directory: Path | None, flat_of: Tas
     """The randomised soil's pool (one per process and key; tables built on first use)."""
     spread = SOIL_SPREAD if soil_spread is None else dict(soil_spread)
     key = (model_identity(model), pool_size, pool_seed, tuple(sorted(spread.items())),
-           tuple(map(tuple, grid.spec().values())), flat_of.own_optimum, flat_of.penalty_n)
+           tuple(map(tuple, grid.spec().values())), flat_of.own_optimum, flat_of.penalty_n,
+           flat_of.hinge)
     return get_pool(key, functools.partial(_draw_pool, model, grid, directory, flat_of,
                                            pool_size, pool_seed, spread))
 
@@ -436,10 +478,14 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                table_spacing: Mapping[str, float] | None = None,
                cache_dir: str | Path | None = None,
                front_load_fraction: float | None = None,
-               cost_limit: float | None = None) -> Setup:
+               cost_limit: float | None = None,
+               front_load_tolerance: float | None = None,
+               safety_penalty_slope: tuple[float, float] | None = None,
+               terminate_on_infeasible: bool = True) -> Setup:
     """Validate the constructor keywords and load (or build) the response table(s)."""
     exact = _flag("exact", exact)
     terminate = _flag("terminate_on_safety_violation", terminate_on_safety_violation)
+    stop_infeasible = _flag("terminate_on_infeasible", terminate_on_infeasible)
     random_soil = _flag("random_soil", random_soil)
     pool_size = _integer("soil_pool_size", soil_pool_size, 1)
     pool_seed = _integer("soil_pool_seed", soil_pool_seed, 0)
@@ -455,7 +501,8 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                                                slip_range)
     e_range, h_range, safety_e, safety_h = _mechanism_box(model.vehicle, eccentricity_range,
                                                           hook_height_range)
-    f_load, limit = _front_load_task(front_load_fraction, cost_limit, random_soil, terminate)
+    f_load, limit, tolerance = _front_load_task(front_load_fraction, cost_limit, random_soil,
+                                                terminate, front_load_tolerance)
     spacing = _check_knot_spacing(terrain_knot_spacing)
 
     grid = TableGrid.covering(slope_range, slip_range, e_range, h_range, safety_e, safety_h,
@@ -463,10 +510,12 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     directory = Path(cache_dir) if cache_dir is not None else None
     # The info's optimum is the task's own: beyond the safety box when the mechanism can
     # leave it without ending the episode (then T_D there is worth T_D - penalty).
-    own_optimum = (can_leave_box(f_load, e_range, h_range, safety_e, safety_h)
-                   and not terminate)
+    can_leave = can_leave_box(f_load, e_range, h_range, safety_e, safety_h)
+    hinge = _hinge(safety_penalty_slope, values["safety_penalty"], can_leave)
+    own_optimum = can_leave and not terminate
     penalty_n = values["safety_penalty"] * float(model.vehicle.weight)
-    flat_of = TaskFlat(own_optimum, (e_range, h_range), penalty_n, directory, f_load)
+    flat_of = TaskFlat(own_optimum, (e_range, h_range), penalty_n, directory, f_load,
+                       hinge, (safety_e, safety_h))
     table, pool, task_values = None, None, None
     if random_soil:
         pool = _soil_pool(model, grid, directory, flat_of, pool_size, pool_seed, soil_spread)
@@ -482,7 +531,8 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
         interpolator=interpolator,
         observation_space=_observation_space(slope_range, e_range, h_range),
         action_space=spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32),
-        front_load_fraction=f_load, cost_limit=limit,
+        front_load_fraction=f_load, cost_limit=limit, front_load_tolerance=tolerance,
+        safety_penalty_slope=hinge, terminate_on_infeasible=stop_infeasible,
         task_optimum_values=None if task_values is None else task_values[..., :3].copy(),
         **values,
     )

@@ -33,6 +33,23 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionStable-v0": {"eccentricity_range": (-0.30, 0.30),
                                "hook_height_range": (0.0, 60.0), "front_load_fraction": 0.2,
                                "cost_limit": 2.0},
+    # v1 of the wide task: outside the safety box a hinge of the distance (W = 5880 N per
+    # unit of e, 20 N per cm of H: each steeper than T_D gains there, 2405 N per unit e and
+    # 6.7 N/cm at most on the table), so a step 1e-5 outside costs 0.06 N, not 588 N (within
+    # the float32 tolerance of a limit the mechanism is still placed on it, at no cost); a
+    # step where the vehicle cannot run earns infeasible_reward and the episode goes on
+    # (ending it is never a way out of a steep stretch).
+    "SlopeTractionWide-v1": {"eccentricity_range": (-0.30, 0.30),
+                             "hook_height_range": (0.0, 60.0),
+                             "safety_penalty_slope": (5880.0, 20.0),
+                             "terminate_on_infeasible": False},
+    # v1 of the constrained task: the cost counts at the constraint itself (W_f < f W; a
+    # controller's margin is its own), and a step where the vehicle cannot run does not
+    # end the episode.
+    "SlopeTractionStable-v1": {"eccentricity_range": (-0.30, 0.30),
+                               "hook_height_range": (0.0, 60.0), "front_load_fraction": 0.2,
+                               "cost_limit": 2.0, "front_load_tolerance": 0.0,
+                               "terminate_on_infeasible": False},
 }
 
 #: id -> ``reward_threshold`` of the spec: the mean episode return of a normalised score
@@ -47,6 +64,8 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionWide-v0": 2.90,
     "SlopeTractionRandomSoil-v0": 4.18,
     "SlopeTractionStable-v0": 6.78,
+    "SlopeTractionWide-v1": 2.90,
+    "SlopeTractionStable-v1": 6.78,
 }
 
 

@@ -141,9 +141,11 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    1. Termination: the model says the vehicle cannot run at the reached state (an axle
-       load ≤ 0); `info["termination_reason"]` is `"front_axle_unloaded"` or
-       `"rear_axle_unloaded"`.
+    1. Termination (unless `terminate_on_infeasible=False`): the model says the vehicle
+       cannot run at the reached state (an axle load ≤ 0); `info["termination_reason"]`
+       is `"front_axle_unloaded"` or `"rear_axle_unloaded"`. With
+       `terminate_on_infeasible=False` (the v1 ids) such a step earns
+       `infeasible_reward`, costs 1 and the episode goes on.
     2. Termination (only with `terminate_on_safety_violation=True`): e or H outside the
        safety box; reason `"safety_limit"`.
     3. Truncation: 200 steps (`max_episode_steps` of the registration).
@@ -212,6 +214,9 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     | `cache_dir` | `None` | table cache directory (default `$SLOPE_ENV_CACHE`) |
     | `front_load_fraction` | `None` | f of W_f ≥ f·W in (0, 1); `None`: the safety box |
     | `cost_limit` | `None` | cost budget per 200-step episode (`env.cost_limit`) |
+    | `front_load_tolerance` | 0.002 | W_f costs below (f − this)·W [fraction of W] |
+    | `safety_penalty_slope` | `None` | hinge outside the box: (N per unit e, N per cm) |
+    | `terminate_on_infeasible` | `True` | end the episode where the vehicle cannot run |
 
     `SlopeTractionStable-v0` sets `front_load_fraction=0.2` and `cost_limit=2.0`;
     `env.cost_limit_for(n)` scales the limit to n-step episodes (2.0 → 0.2 for 20).
@@ -222,7 +227,11 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     `SlopeTractionRandomSoil-v0` (`random_soil=True`), `SlopeTractionStable-v0` (the
     constrained task: e ∈ [−0.3, 0.3], H ∈ [0, 60] cm, `front_load_fraction=0.2`,
     `cost_limit=2.0`; `slope_env.envs.wrappers.SafetyGymnasiumStep` gives its step as
-    Safety-Gymnasium's 6-tuple). In a spawned worker (Ray, TorchRL,
+    Safety-Gymnasium's 6-tuple), `SlopeTractionWide-v1` (the wide range with a hinge
+    `safety_penalty_slope=(5880, 20)`: T_D − 5880 N per unit of e and 20 N per cm of H
+    beyond the box, and `terminate_on_infeasible=False`) and `SlopeTractionStable-v1`
+    (the constrained task with the cost at W_f < f·W itself, `front_load_tolerance=0`,
+    and `terminate_on_infeasible=False`). In a spawned worker (Ray, TorchRL,
     `AsyncVectorEnv(context="spawn")`) use `"slope_env:SlopeTraction-v0"`, which
     imports the package before looking the id up.
 
@@ -265,6 +274,12 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     * `SlopeTractionStable-v0` (new id, v0): the front-load-constrained task
       (`front_load_fraction`, `cost_limit`, `CONSTRAINED_INFO_KEYS`); the other ids are
       unchanged.
+    * v1 of the wide and the constrained task: `SlopeTractionWide-v1` penalises the
+      distance outside the safety box (a hinge: a step 1e-5 outside costs 0.06 N, not the
+      588 N of v0's 0.1 per step), `SlopeTractionStable-v1` counts the cost at the
+      constraint W_f ≥ f·W itself (v0: below (f − 0.002)·W); on both a step where the
+      vehicle cannot run no longer ends the episode (on v0 ending it on purpose was the
+      best return on steep stretches: `slope_env.hindsight` found it).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

@@ -95,9 +95,12 @@ def _window_max(q: np.ndarray, reach: tuple[int, int]) -> np.ndarray:
 
 def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
     """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0]."""
-    shifted = np.concatenate([cont[..., 1:], np.full(cont.shape[:-1] + (1,), -np.inf)],
-                             axis=-1)
-    return np.where(spend[..., None] > 0, shifted, cont)
+    out = cont.copy()
+    mask = spend > 0
+    if mask.any():
+        out[mask, :-1] = cont[mask, 1:]
+        out[mask, -1] = -np.inf
+    return out
 
 
 #: Within these of the rules' thresholds (``feasible`` 0.5, W_f and W_r 0 N) a value may
@@ -362,9 +365,11 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
                 q = np.maximum(q, np.where(may_violate[..., None],
                                            r_v[..., None] + _with_budget(cont, np.ones(
                                                shape, dtype=np.int8)), neg))
-        stop = np.full(shape + (nb,), ir + ROUNDING_MARGIN)
-        if budget is not None:
-            stop = _with_budget(np.zeros(shape + (nb,)), np.ones(shape, dtype=np.int8)) + stop
+        # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
+        # episode ends (or, where the task says so, goes on)
+        after = cont if not setup.terminate_on_infeasible else np.zeros(shape + (nb,))
+        stop = (after if budget is None else _with_budget(after, np.ones(shape, np.int8))
+                ) + ir + ROUNDING_MARGIN
         q = np.maximum(q, np.where(may_stop[..., None], stop, neg))
         cont = _window_max(q, lattice.cell_reach)
     # the first action: every cell some point of which lies within one action of the start
@@ -386,7 +391,7 @@ def lattice_slack(setup: Any) -> tuple[float, float]:
     safety limit where the mechanism can leave the box)."""
     from slope_env.envs._setup import SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT
 
-    if getattr(setup, "can_leave_box", False):
+    if setup.can_leave_box:
         return (SNAP_ECCENTRICITY, SNAP_HOOK_HEIGHT)
     return (0.0, 0.0)
 

@@ -20,7 +20,7 @@ from agents.environments import MAX_TRAINING_SEED, SUITE_SEED_BASE, check_traini
 from agents.evaluation.suite import suite_seeds
 from agents.sweep.leaderboard import gather
 from agents.sweep.ledger import check_matrix, ledger_path, pending_trials, read_ledger
-from agents.sweep.matrix import Matrix, registered_tasks
+from agents.sweep.matrix import Matrix, current_tasks
 from agents.sweep.trials import run_trial, train_config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -49,7 +49,7 @@ def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_
     m = Matrix.build()
     assert m.algorithms == ["ppo", "a2c", "sac", "td3", "ppo_lagrangian"]
     assert m.seeds == [0, 1, 2, 3, 4]
-    assert m.tasks == registered_tasks() and TASK in m.tasks
+    assert m.tasks == current_tasks() and TASK in m.tasks
     assert m.timesteps == {a: ALGORITHMS[a].budget.timesteps for a in m.algorithms}
     trials = m.trials()
     everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
@@ -58,7 +58,7 @@ def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_
         assert {t["task"] for t in trials if t.get("algo") == algo} == set(m.tasks)
     # PPO-Lagrangian prices a cost: it runs on the constrained task only
     assert {t["task"] for t in trials if t.get("algo") == "ppo_lagrangian"} == {
-        "SlopeTractionStable-v0"}
+        "SlopeTractionStable-v1"}
     assert len(trials) == len(m.tasks) * (1 + len(everywhere) * len(m.seeds)) + len(m.seeds)
     assert len({t["key"] for t in trials}) == len(trials)
     quick = Matrix.build(quick=True)
@@ -204,7 +204,7 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     assert TASK in results["aggregated_tasks"]  # the default task's oracle is never beaten
     assert (set(results["aggregated_tasks"]) | set(results["oracle_beaten"])
             | set(results["constrained_tasks"])) == set(matrix.tasks)
-    assert results["constrained_tasks"] == {"SlopeTractionStable-v0": 2.0}
+    assert results["constrained_tasks"] == {"SlopeTractionStable-v1": 2.0}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
     assert {"ppo,paper_rule", "oracle,ppo"} <= set(results["probability_of_improvement"])
     board = (out / "leaderboard.md").read_text()

@@ -22,9 +22,9 @@ from slope_env.envs.registration import ENV_IDS
 #: may beat T_D_opt by up to ~3.3 N (|dT_D/dW_f| ~0.28); elsewhere regret >= 0 in table
 #: mode. 0.1 % W = 5.88 N, the issue's certification tolerance for T_D_opt.
 REGRET_TOL = 0.001
-#: Largest front-load margin the oracle may keep when settled [fraction of W]: its
-#: documented 0.002 plus the table's interpolation slack.
-MAX_SETTLED_MARGIN = 0.004
+#: Slack of the oracle's settled front-load margin over its own target [fraction of W]:
+#: the table's interpolation.
+SETTLED_MARGIN_SLACK = 0.002
 SETPOINT_BASELINES = ("oracle", "paper_rule", "untuned")
 
 
@@ -82,9 +82,13 @@ def test_oracle_passes_its_own_policy_map_acceptance(bench):
     # the constrained task: the T_D gap (above) and the settled front-load margin
     import gymnasium as gym
 
-    table = gym.make(env_id).unwrapped.table
+    from agents.controllers.baselines import OracleAgent
+
+    env = gym.make(env_id)
+    table, target = env.unwrapped.table, OracleAgent(env).front_load_margin
     b, s = np.meshgrid(pm.slopes, pm.slips, indexing="ij")
     w_f = table.lookup(b, s, pm.eccentricity, pm.hook_height)["front_load"]
     margin = w_f / pm.weight - f
-    assert margin.min() >= 0.0 and margin.max() <= MAX_SETTLED_MARGIN, (env_id, margin)
+    assert margin.min() >= 0.0 and margin.max() <= target + SETTLED_MARGIN_SLACK, (
+        env_id, margin)
     assert pm.hook_height_spread.max() < 1e-3 and pm.eccentricity_spread.max() < 1e-5

@@ -50,5 +50,12 @@ SlopeTractionRandomSoil-v0:
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
 # reward (agents/config/zoo/ppo_lagrangian.yml prices it)
-SlopeTractionStable-v0:
+SlopeTractionStable-v0: &stable_v0
   <<: *slope_traction
+
+# v1 of the wide and the constrained task (their reward and cost rules changed;
+# CHANGELOG): the v0 recipe, not tuned again
+SlopeTractionWide-v1:
+  <<: *tanh_recipe
+SlopeTractionStable-v1:
+  <<: *stable_v0

@@ -17,7 +17,7 @@
 # per episode, per rollout; lambda_max = 1 (a violating step then costs ~10 steps of
 # reward). kp = 0.01 adds the PID Lagrangian's proportional term (Stooke et al. 2020),
 # which damps the oscillation of plain dual ascent.
-SlopeTractionStable-v0:
+SlopeTractionStable-v0: &stable_v0
   n_envs: 64
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
@@ -32,3 +32,8 @@ SlopeTractionStable-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   lagrangian: "dict(cost_limit=2.0, ki=1e-3, kp=1e-2, kd=0.0, lambda_init=0.0, lambda_max=1.0, normalize_by_lambda=False)"
+
+# v1 of the wide and the constrained task (their reward and cost rules changed;
+# CHANGELOG): the v0 recipe, not tuned again
+SlopeTractionStable-v1:
+  <<: *stable_v0

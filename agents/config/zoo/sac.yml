@@ -19,7 +19,7 @@ SlopeTraction-v0: &slope_traction
   tau: 0.02
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-SlopeTractionWide-v0:
+SlopeTractionWide-v0: &wide_v0
   <<: *slope_traction
 
 SlopeTractionRandomSoil-v0:
@@ -27,5 +27,12 @@ SlopeTractionRandomSoil-v0:
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
 # reward (agents/config/zoo/ppo_lagrangian.yml prices it)
-SlopeTractionStable-v0:
+SlopeTractionStable-v0: &stable_v0
   <<: *slope_traction
+
+# v1 of the wide and the constrained task (their reward and cost rules changed;
+# CHANGELOG): the v0 recipe, not tuned again
+SlopeTractionWide-v1:
+  <<: *wide_v0
+SlopeTractionStable-v1:
+  <<: *stable_v0

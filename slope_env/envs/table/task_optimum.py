@@ -7,7 +7,9 @@ being played, which is the table's own safety-box optimum unless the task says o
   best of the safety-box optimum and the mechanism-box optimum less the penalty
   (:func:`task_optimum_nodes`);
 * a front-load constraint W_f >= f W (the constrained task): the constrained optimum over
-  the mechanism box (:class:`FrontLoadOptimiser`), with the unconstrained one beside it.
+  the mechanism box (:class:`FrontLoadOptimiser`), with the unconstrained one beside it;
+* a hinge penalty outside the safety box: the best of T_D − the hinge over the table's
+  (e, H) nodes (:func:`hinge_optimum_nodes`).
 
 :class:`TaskFlat` appends these values to a table's interpolation rows, so an env reads
 them in the same interpolation as every other channel; :func:`task_optimum` evaluates
@@ -26,7 +28,8 @@ from .build import ResponseTable, box_optimum, constrained_box_optimum
 from .cache import source_hash
 from .interpolation import bilinear
 
-__all__ = ["FrontLoadOptimiser", "TaskFlat", "task_optimum", "task_optimum_nodes"]
+__all__ = ["FrontLoadOptimiser", "TaskFlat", "hinge_optimum_nodes", "hinge_penalty",
+           "task_optimum", "task_optimum_nodes"]
 
 
 @dataclass(frozen=True)
@@ -78,6 +81,38 @@ def task_optimum_nodes(table: ResponseTable, model: Any, mechanism_box, penalty_
     return np.concatenate([chosen, objective[..., None]], axis=-1)
 
 
+def hinge_penalty(hinge: tuple[float, float], safety_box, eccentricity, hook_height):
+    """The hinge penalty [N]: k_e · (distance of e outside the box's e range) + k_H ·
+    (distance of H [cm] outside its H range), ``hinge`` = (k_e [N per unit e], k_H [N/cm])."""
+    (elo, ehi), (hlo, hhi) = safety_box
+    de = np.maximum(np.maximum(elo - eccentricity, eccentricity - ehi), 0.0)
+    dh = np.maximum(np.maximum(hlo - hook_height, hook_height - hhi), 0.0)
+    return hinge[0] * de + hinge[1] * dh
+
+
+def hinge_optimum_nodes(table: ResponseTable, hinge: tuple[float, float], safety_box
+                        ) -> np.ndarray:
+    """The optimum of J(e, H) = T_D − :func:`hinge_penalty` over the table's (e, H) nodes
+    (feasible ones) at each (slope, slip) node: ``grid.shape[:2] + (4,)`` (e_opt, H_opt,
+    T_D_opt, objective_opt). Exact for the interpolated table at those nodes: the safety
+    limits are table lines, so inside a table cell T_D is bilinear and the hinge linear,
+    and J is largest at a corner."""
+    from .grid import CH
+
+    g = table.grid
+    shape = g.shape
+    td = table.flat[:, CH["tractive_effort"]].reshape(shape)
+    ok = table.flat[:, CH["feasible"]].reshape(shape) > 0.5
+    e, h = np.meshgrid(g.nodes(2), g.nodes(3), indexing="ij")
+    j = np.where(ok, td - hinge_penalty(hinge, safety_box, e, h), -np.inf)
+    flat = j.reshape(shape[:2] + (-1,))
+    best = np.argmax(flat, axis=-1)
+    k = np.unravel_index(best, shape[2:])
+    i0, i1 = np.indices(shape[:2])
+    return np.stack([e[k], h[k], td[i0, i1, k[0], k[1]],
+                     np.take_along_axis(flat, best[..., None], axis=-1)[..., 0]], axis=-1)
+
+
 @dataclass(frozen=True)
 class TaskFlat:
     """``flat_of(table, model)``: the interpolation rows of a table for this task (the
@@ -90,6 +125,9 @@ class TaskFlat:
     #: f of W_f >= f W: the optimum is the constrained one over the mechanism box, the
     #: unconstrained one appended (:data:`~.grid.UNCONSTRAINED_CHANNELS`).
     front_load_fraction: float | None = None
+    #: (N per unit e, N per cm) of a hinge penalty outside ``safety_box``, or ``None``.
+    hinge: tuple[float, float] | None = None
+    safety_box: tuple[tuple[float, float], tuple[float, float]] | None = None
 
     def values(self, table: ResponseTable, model: Any) -> np.ndarray:
         """The task's optimum channels at the table's (slope, slip) nodes: (e_opt, H_opt,
@@ -102,6 +140,8 @@ class TaskFlat:
                                           FrontLoadOptimiser(f), f * weight, self.directory)
             unc = box_optimum(table, model, self.mechanism_box, self.directory)
             return np.concatenate([con, con[..., 2:3], unc], axis=-1)
+        if self.hinge is not None:
+            return hinge_optimum_nodes(table, self.hinge, self.safety_box)
         if self.own_optimum:
             return task_optimum_nodes(table, model, self.mechanism_box, self.penalty_n,
                                       self.directory)
@@ -109,7 +149,7 @@ class TaskFlat:
         return np.concatenate([opt, opt[..., 2:3]], axis=-1)
 
     def __call__(self, table: ResponseTable, model: Any) -> np.ndarray:
-        if self.front_load_fraction is None and not self.own_optimum:
+        if self.front_load_fraction is None and not self.own_optimum and self.hinge is None:
             return table.flat
         return table.flat_with(self.values(table, model))
 
