@@ -28,7 +28,13 @@ from agents.evaluation.statistics import (
     normalized_score,
     relative_score_ci,
 )
-from agents.evaluation.suite import SuiteResult, block_scores, evaluate_on_suite, suite_seeds
+from agents.evaluation.suite import (
+    SuiteResult,
+    block_scores,
+    bound_result,
+    evaluate_on_suite,
+    suite_seeds,
+)
 from agents.runs.loading import load_trained_agent
 
 ACCEPT_SCORE = 0.95
@@ -49,6 +55,9 @@ class Benchmark:
     settle_steps: int = 100
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     pool_size: int = 50
+    #: score against the hindsight bound (1 = the best any controller can reach on each
+    #: episode; docs/bound.md); False: against the greedy per-step oracle
+    bound: bool = True
 
 
 def map_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -115,6 +124,8 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
             maps[name] = policy_map(agent, map_pool, n_slopes=bench.n_slopes,
                                     n_slips=bench.n_slips, settle_steps=bench.settle_steps)
     oracle, untuned, paper = results["oracle"], results["untuned"], results["paper_rule"]
+    bounds = _suite_bound(bench, seeds) if bench.bound else None
+    top = oracle if bounds is None else bound_result(bounds)
 
     report: dict[str, Any] = {
         "env_id": bench.env_id,
@@ -125,20 +136,25 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
         "policy_map_grid": {"n_slopes": bench.n_slopes, "n_slips": bench.n_slips,
                             "settle_steps": bench.settle_steps,
                             "env_kwargs": map_pool.env_kwargs},
+        "score_top": "oracle" if bounds is None else "hindsight_bound",
         "agents": {},
     }
+    if bounds is not None:
+        report["bound"] = _bound_summary(bounds, untuned)
     for name, res in results.items():
         entry = {"kind": agent_label(agents[name]) if name in models else "baseline",
                  **res.summary(seed=seed),
                  "total_return": res.total_return,
-                 "normalized_score": normalized_score(res.total_return, oracle.total_return,
+                 "normalized_score": normalized_score(res.total_return, top.total_return,
                                                       untuned.total_return),
                  "normalized_score_ci95": list(relative_score_ci(
-                     res.returns, oracle.returns, untuned.returns, seed=seed)),
+                     res.returns, top.returns, untuned.returns, seed=seed)),
                  "gain_over_paper_rule": gain_over_paper_rule(
-                     res.total_return, oracle.total_return, paper.total_return),
+                     res.total_return, top.total_return, paper.total_return),
                  "gain_over_paper_rule_ci95": list(relative_score_ci(
-                     res.returns, oracle.returns, paper.returns, seed=seed))}
+                     res.returns, top.returns, paper.returns, seed=seed))}
+        if bounds is not None:
+            entry["episodes_above_bound"] = _above_bound(res, bounds, _cost_limit(env0))
         if name in maps:
             entry["policy_map"] = ACCEPTANCE.judge(maps[name])
         report["agents"][name] = entry
@@ -148,9 +164,9 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
         report["aggregate"] = {}
         for algo in dict.fromkeys(agent_label(models[n]) for n in ppo_names):
             runs = [n for n in ppo_names if agent_label(models[n]) == algo]
-            matrix = np.array([block_scores(results[n], oracle, untuned, bench.n_blocks)
+            matrix = np.array([block_scores(results[n], top, untuned, bench.n_blocks)
                                for n in runs])
-            gains = np.array([block_scores(results[n], oracle, paper, bench.n_blocks)
+            gains = np.array([block_scores(results[n], top, paper, bench.n_blocks)
                               for n in runs])
             agg = _aggregate(matrix, seed)
             agg["gain_over_paper_rule"] = _aggregate(gains, seed)
@@ -168,6 +184,45 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
     pool.close()
     map_pool.close()
     return {"report": report, "results": results, "maps": maps}
+
+
+def _suite_bound(bench: Benchmark, seeds: np.ndarray) -> list[Any] | None:
+    """The hindsight bound of the suite's episodes (cached), or None for an env it does not
+    cover (not a SlopeTraction env, ``exact=True``)."""
+    from slope_env.hindsight import BoundError, suite_bound
+
+    try:
+        return suite_bound(bench.env_id, [int(s) for s in seeds], bench.env_kwargs)
+    except BoundError:
+        return None
+
+
+def _bound_summary(bounds: list[Any], untuned: SuiteResult) -> dict[str, Any]:
+    """Suite totals of the bound and its gap: relative to the total, and per episode
+    relative to the score's scale there (lower − the untuned vehicle's return)."""
+    lower = np.array([b.lower for b in bounds])
+    upper = np.array([b.upper for b in bounds])
+    scale = lower - untuned.returns
+    return {"lower": float(lower.sum()), "upper": float(upper.sum()),
+            "relative_gap": float((upper - lower).sum() / (lower.sum() - untuned.total_return)),
+            "relative_gap_worst_episode": float(np.max((upper - lower) / np.maximum(scale,
+                                                                                    1e-12))),
+            "per_episode": {"lower": lower.tolist(), "upper": upper.tolist()}}
+
+
+def _cost_limit(env: Any) -> float | None:
+    limit = getattr(env.unwrapped, "cost_limit", None)
+    return None if limit is None else float(limit)
+
+
+def _above_bound(res: SuiteResult, bounds: list[Any], cost_limit: float | None) -> int:
+    """Episodes (within the cost limit) whose return exceeds the bound's upper value: a
+    finding, never a score (the bound holds for every controller)."""
+    upper = np.array([b.upper for b in bounds])
+    ok = np.ones(len(upper), dtype=bool)
+    if cost_limit is not None and res.has_cost:
+        ok = ~(res.costs > cost_limit + 1e-9)
+    return int(np.sum(ok & (res.returns > upper + 1e-9)))
 
 
 def _aggregate(matrix: np.ndarray, seed: int) -> dict[str, Any]:
@@ -221,9 +276,20 @@ def markdown_table(report: dict[str, Any]) -> str:
                  "over the episode; regret = T_D_opt − T_D per step, averaged over the episode; "
                  f"steady-state regret: the same from step {ramp} on, the step by which any "
                  "target in the mechanism's range is reached from the start at full rate. "
-                 "Normalised score: untuned = 0, oracle = 1; gain over the paper's rule: "
-                 "paper's rule = 0, oracle = 1 (suite totals; CIs: percentile bootstrap over "
-                 "episodes, paired across agents).")
+                 f"Normalised score: untuned = 0, {_top_words(report)} = 1; gain over the "
+                 f"paper's rule: paper's rule = 0, {_top_words(report)} = 1 (suite totals; CIs: "
+                 "percentile bootstrap over episodes, paired across agents).")
+    bound = report.get("bound")
+    if bound is not None:
+        lines.append("")
+        lines.append(f"Hindsight bound (docs/bound.md): lower {bound['lower']:.4f} (replayed), "
+                     f"upper {bound['upper']:.4f}; gap {bound['relative_gap']:.1e} of the score "
+                     f"scale (worst episode {bound['relative_gap_worst_episode']:.1e}).")
+        above = [n for n, a in report["agents"].items() if a.get("episodes_above_bound")]
+        if above:
+            lines.append("ABOVE THE BOUND (a finding to chase, not a score): " + ", ".join(
+                f"{n} on {report['agents'][n]['episodes_above_bound']} episodes"
+                for n in above))
     for algo, agg in report.get("aggregate", {}).items():
         lines.append("")
         gain = agg["gain_over_paper_rule"]
@@ -238,6 +304,11 @@ def markdown_table(report: dict[str, Any]) -> str:
         if "note" in agg:
             lines.append(f"({agg['note']})")
     return "\n".join(lines)
+
+
+def _top_words(report: dict[str, Any]) -> str:
+    return ("the hindsight bound (the best return any controller can reach)"
+            if report.get("score_top") == "hindsight_bound" else "oracle")
 
 
 def acceptance_text(rule: Acceptance = ACCEPTANCE) -> str:
@@ -271,7 +342,7 @@ def _markdown(report: dict[str, Any], figures: list[str]) -> str:
         "",
         f"Suite: {s['n_episodes']} seeded episodes (seeds {s['seeds'][0]}–{s['seeds'][1]}, "
         "never used in training), deterministic actions. Normalised score from suite totals: "
-        "untuned vehicle (e = 0, H = 0) = 0, oracle = 1.",
+        f"untuned vehicle (e = 0, H = 0) = 0, {_top_words(report)} = 1.",
         "",
         markdown_table(report),
         "",

@@ -132,6 +132,20 @@ def evaluate_on_suite(
     )
 
 
+def bound_result(bounds: list[Any]) -> SuiteResult:
+    """The hindsight bound's lower side as a :class:`SuiteResult` (its returns are what a
+    controller that knows each episode in advance gets; the scores' top)."""
+    n = len(bounds)
+    nan = np.full(n, np.nan)
+    return SuiteResult(agent="hindsight_bound", seeds=np.array([b.seed for b in bounds]),
+                       returns=np.array([b.lower for b in bounds]), mean_regret=nan,
+                       steady_regret=nan, ramp_steps=np.full(n, -1),
+                       costs=np.array([b.lower_cost for b in bounds]),
+                       lengths=np.array([len(b.actions) for b in bounds]),
+                       violation_steps=nan, terminated=np.zeros(n, dtype=bool),
+                       termination_reasons=[None] * n)
+
+
 def block_scores(
     result: SuiteResult, oracle: SuiteResult, untuned: SuiteResult, n_blocks: int
 ) -> np.ndarray:

@@ -23,6 +23,7 @@ from agents.evaluation.statistics import (
     probability_of_improvement,
     relative_score_ci,
 )
+from agents.evaluation.suite import suite_seeds
 from agents.sweep.ledger import (
     LEADERBOARD_FILE,
     RESULTS_FILE,
@@ -89,7 +90,7 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
     put("mean_return", [float(_arr(r, "returns").mean()) for r in runs],
         list(bootstrap_ci(_arr(runs[0], "returns"), seed=seed)))
     if refs is not None:
-        o, u, p = (_arr(refs[k], "returns") for k in ("oracle", "untuned", "paper_rule"))
+        o, u, p = (_arr(refs[k], "returns") for k in ("top", "untuned", "paper_rule"))
         put("normalized_score",
             [normalized_score(_arr(r, "returns").sum(), o.sum(), u.sum()) for r in runs],
             list(relative_score_ci(_arr(runs[0], "returns"), o, u, seed=seed)))
@@ -114,8 +115,12 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
     put("mean_cost", costs, list(bootstrap_ci(_arr(runs[0], "costs"), seed=seed))
         if np.isfinite(costs[0]) else None)
     if cost_limit is not None:
-        ok = [bool(np.isfinite(c) and c <= cost_limit) for c in costs]
-        row.update(cost_limit=cost_limit, feasible_runs=int(sum(ok)), feasible=all(ok))
+        # feasible: every suite episode within the limit (a mean within it can hide
+        # episodes far over it)
+        within = [_arr(r, "costs") <= cost_limit + 1e-9 for r in runs]
+        ok = [bool(w.all()) for w in within]
+        row.update(cost_limit=cost_limit, feasible_runs=int(sum(ok)), feasible=all(ok),
+                   feasible_episodes=float(np.mean([w.mean() for w in within])))
         per_run["feasible"] = ok
     if extras and "timesteps" in extras[0]:
         put("timesteps", [float(e["timesteps"]) for e in extras], [extras[0]["timesteps"]] * 2)
@@ -125,6 +130,20 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
     if extras and "seed" in extras[0]:
         row["seeds"] = [int(e["seed"]) for e in extras]
     return row
+
+
+def score_top(task: str, oracle_run: dict[str, Any]) -> dict[str, Any]:
+    """The top of the task's scores: the hindsight bound's replayed returns on the suite's
+    episodes (``slope_env.hindsight.suite_bound``, cached), or the oracle's where the bound
+    does not cover the env."""
+    from slope_env.hindsight import BoundError, suite_bound
+
+    n = len(oracle_run["returns"])
+    try:
+        bounds = suite_bound(task, [int(s) for s in suite_seeds(n)])
+    except BoundError:
+        return oracle_run
+    return {"returns": [b.lower for b in bounds], "upper": [b.upper for b in bounds]}
 
 
 def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
@@ -141,7 +160,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         base = records.get(f"baselines/{task}")
         refs = None
         if base and {"oracle", "untuned", "paper_rule"} <= set(base["agents"]):
-            refs = base["agents"]
+            refs = dict(base["agents"], top=score_top(task, base["agents"]["oracle"]))
             normalised_tasks.append(task)
         rows = []
         if base:
@@ -156,11 +175,10 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
                                  refs, matrix.n_blocks, seed, limit))
         tasks[task] = rows
 
-    # A task on which some feasible agent beats the oracle beyond its CI has no trustworthy
-    # optimum as it stands (its scores are not on the 0-1 scale): listed, and kept out of the
-    # aggregates, which would otherwise mix scales. On a constrained task a row over the cost
-    # limit is infeasible: it buys T_D by breaking the constraint, so scoring above the oracle
-    # (the best feasible controller) is what it is expected to do, not a fault of the oracle.
+    # The top of a score is the hindsight bound: a feasible agent above it beyond its CI is a
+    # finding (a broken bound or a broken env), listed and kept out of the aggregates. On a
+    # constrained task a row over the cost limit is infeasible: it buys T_D by breaking the
+    # constraint, so scoring above the bound (over feasible controllers) is expected of it.
     # Constrained tasks are ranked on their own table and kept out of the cross-task
     # aggregates: a return there means nothing without its cost.
     beaten: dict[str, list[str]] = {}
@@ -211,7 +229,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         profiles = {"tau": taus, "profiles": prof, "cis": prof_ci}
     missing = [t["key"] for t in matrix.trials() if t["key"] not in records]
     return {"matrix": matrix.to_dict(), "tasks": tasks, "normalised_tasks": normalised_tasks,
-            "oracle_beaten": beaten, "aggregated_tasks": aggregated_tasks,
+            "above_bound": beaten, "aggregated_tasks": aggregated_tasks,
             "constrained_tasks": {t: limits[t] for t in constrained},
             "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
@@ -242,9 +260,10 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
         "",
         "Each cell: the mean over runs (training seeds) and its 95 % CI, a percentile bootstrap "
         "over runs; a baseline is one deterministic run, so its CI is over the suite's episodes "
-        "(paired across agents for the scores). Normalised score: untuned = 0, oracle = 1; gain "
-        "over the paper's rule: paper's rule (1/6, 35 cm) = 0, oracle = 1 (both from suite "
-        "totals); steady-state regret: T_D_opt − T_D (N) averaged over the steps after the "
+        "(paired across agents for the scores). Normalised score: untuned = 0, the hindsight "
+        "bound (the best return any controller can reach on each episode, docs/bound.md) = 1; "
+        "gain over the paper's rule: paper's rule (1/6, 35 cm) = 0, the bound = 1 (both from "
+        "suite totals); steady-state regret: T_D_opt − T_D (N) averaged over the steps after the "
         "ramp any target needs from the start at full rate; cost: Σ info[\"cost\"] per episode.",
         "",
     ]
@@ -260,14 +279,14 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
             lines += [f"Constrained task: cost limit {limit:g} per suite episode (Σ "
                       "info[\"cost\"]). A run over it is **infeasible**: it buys T_D by "
                       "breaking the constraint, so its score is not comparable with the "
-                      "feasible rows' and the oracle (the best feasible controller) is not "
-                      "beaten by it. Ranked on this table only, not in the aggregates."
+                      "feasible rows'. A run is feasible when every suite episode is within "
+                      "the limit. Ranked on this table only, not in the aggregates."
                       + (f" Infeasible here: {', '.join(bad)}." if bad else ""), ""]
-        if task in results.get("oracle_beaten", {}):
-            lines += [f"**The oracle is beaten on this task** (normalised score above 1 beyond "
-                      f"its CI: {', '.join(results['oracle_beaten'][task])}): as the task stands "
-                      "its oracle is not the optimum of the return, so its scores are not on "
-                      "the 0–1 scale; see the oracle's cost. Left out of the aggregates.", ""]
+        if task in results.get("above_bound", {}):
+            lines += [f"**Above the hindsight bound on this task** (normalised score above 1 "
+                      f"beyond its CI: {', '.join(results['above_bound'][task])}): no "
+                      "controller can do that, so the bound or the env is wrong here -- a "
+                      "finding to chase. Left out of the aggregates.", ""]
         feas_head, feas_rule = (" feasible runs |", "---:|") if limit is not None else ("", "")
         lines += [
             "| agent | runs | normalised score | gain over paper's rule | steady-state regret "

@@ -57,7 +57,7 @@ class EpisodeBound:
         return self.upper - self.lower
 
 
-def _setup_of(env: Any) -> Any:
+def setup_of(env: Any) -> Any:
     setup = getattr(env.unwrapped, "setup", None)
     if setup is None or not hasattr(setup, "grid"):
         raise BoundError(f"{env.unwrapped!r} is not a SlopeTraction env: the hindsight bound "
@@ -80,7 +80,7 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
     """Step ``env`` from ``seed`` towards each (e, H) of ``path`` until the episode ends
     (NaN rows: the search's episode has ended; raises :class:`BoundError` if the env's
     has not); returns (return, cost, the actions taken)."""
-    setup = _setup_of(env)
+    setup = setup_of(env)
     _, info = env.reset(seed=int(seed))
     e, h = float(info["eccentricity"]), float(info["hook_height"])
     total, cost, actions = 0.0, 0.0, []
@@ -114,7 +114,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        per_rate: tuple[int, int] | None = None, chunk: int = 4
                        ) -> list[EpisodeBound]:
     """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes."""
-    setup = _setup_of(env)
+    setup = setup_of(env)
     lattice = lattice_for(setup, per_rate)
     budget = budget_of(setup)
     out: list[EpisodeBound] = []
@@ -158,7 +158,7 @@ def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any
     **env_kwargs)`` (see the module docstring)."""
     env = make_episode_env(env_id, env_kwargs)
     try:
-        _setup_of(env)
+        setup_of(env)
         return bound_trajectories(env, record_trajectories(env, seeds), per_rate)
     finally:
         env.close()

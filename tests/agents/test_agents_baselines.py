@@ -86,11 +86,13 @@ def test_oracle_reads_the_terrain_slope_off_the_clinometer(env):
     np.testing.assert_allclose(oracle.terrain_slope(obs), beta, atol=1e-7)
 
 
-def test_oracle_scores_one_and_beats_every_baseline():
+def test_oracle_scores_just_below_the_bound_and_beats_every_setpoint_baseline():
+    """Scores have the hindsight bound as 1: the greedy per-step oracle sits just below it
+    on the default task (measured on the 100-episode suite: 0.9977)."""
     out = run_benchmark(Benchmark(ENV_ID, n_episodes=8, n_blocks=2, n_slopes=3, n_slips=3,
                                   settle_steps=20), models={})
     agents = out["report"]["agents"]
-    assert agents["oracle"]["normalized_score"] == pytest.approx(1.0)
+    assert 0.99 < agents["oracle"]["normalized_score"] <= 1.0
     assert agents["untuned"]["normalized_score"] == pytest.approx(0.0)
     for name in ("paper_rule", "untuned", "random"):
         assert agents["oracle"]["total_return"] >= agents[name]["total_return"]

@@ -114,7 +114,7 @@ def test_a_finished_trial_is_read_back_not_rerun(tmp_path):
     run_trial(trial, m, tmp_path)
     res = gather(m, tmp_path, n_resamples=100)
     rows = {r["agent"]: r for r in res["tasks"][TASK]}
-    assert rows["oracle"]["normalized_score"] == pytest.approx(1.0)
+    assert 0.99 < rows["oracle"]["normalized_score"] <= 1.0  # the bound is 1
     assert rows["paper_rule"]["gain_over_paper_rule"] == pytest.approx(0.0)
     assert res["missing_trials"] == ["ppo/SlopeTraction-v0/seed_0"]
 
@@ -202,7 +202,7 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     agg = results["aggregates"]["normalized_score"]
     assert agg["ppo"]["n_runs"] == len(matrix.seeds)
     assert TASK in results["aggregated_tasks"]  # the default task's oracle is never beaten
-    assert (set(results["aggregated_tasks"]) | set(results["oracle_beaten"])
+    assert (set(results["aggregated_tasks"]) | set(results["above_bound"])
             | set(results["constrained_tasks"])) == set(matrix.tasks)
     assert results["constrained_tasks"] == {"SlopeTractionStable-v1": 2.0}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
@@ -217,30 +217,31 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
         assert f"]({name})" in board
 
 
-def test_a_task_whose_oracle_is_beaten_is_flagged_and_left_out_of_the_aggregates(tmp_path):
+def test_a_task_whose_bound_is_passed_is_flagged_and_left_out_of_the_aggregates(tmp_path):
     m = _tiny()
     trial = m.trials()[0]
     record = run_trial(trial, m, tmp_path)
     res = gather(m, tmp_path, n_resamples=100)
-    assert res["oracle_beaten"] == {} and res["aggregated_tasks"] == [TASK]
+    assert res["above_bound"] == {} and res["aggregated_tasks"] == [TASK]
     assert set(res["aggregates"]["normalized_score"]) >= {"oracle", "paper_rule"}
-    # make the paper's rule beat the oracle on every episode (as a float32 cost artefact can)
+    # make the paper's rule pass the hindsight bound on every episode (a broken env would)
     agents = record["agents"]
     agents["paper_rule"]["returns"] = [r + 1.0 for r in agents["oracle"]["returns"]]
     ledger_path(tmp_path, trial["key"]).write_text(json.dumps(record))
     res = gather(m, tmp_path, n_resamples=100)
-    assert res["oracle_beaten"] == {TASK: ["paper_rule"]}
+    assert res["above_bound"] == {TASK: ["paper_rule"]}
     assert res["aggregated_tasks"] == [] and res["aggregates"]["normalized_score"] == {}
     from agents.sweep.leaderboard import leaderboard_markdown
 
-    assert "The oracle is beaten on this task" in leaderboard_markdown(res, [])
+    assert "Above the hindsight bound on this task" in leaderboard_markdown(res, [])
 
 
-def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_a_beaten_oracle(
+def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above_the_bound(
         tmp_path):
-    """SlopeTractionStable-v0 (cost limit 2 per episode): a learner that beats the oracle by
-    paying cost is marked infeasible; one that beats it at zero cost flags the oracle."""
-    task = "SlopeTractionStable-v0"
+    """SlopeTractionStable-v1 (cost limit 2 per episode): a learner above the bound that
+    pays for it in cost is marked infeasible; one above it at zero cost is a finding; one
+    within the limit on average but over it on one episode is infeasible too."""
+    task = "SlopeTractionStable-v1"
     m = _tiny(tasks=[task], algorithms=["ppo"])
     record = run_trial(m.trials()[0], m, tmp_path)
     oracle = record["agents"]["oracle"]
@@ -260,18 +261,27 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_a_bea
     assert res["constrained_tasks"] == {task: 2.0}
     assert rows["ppo"]["normalized_score"] > 1 and rows["ppo"]["feasible"] is False
     assert rows["ppo"]["feasible_runs"] == 0 and rows["oracle"]["feasible"] is True
-    assert res["infeasible"] == {task: ["ppo"]} and res["oracle_beaten"] == {}
+    assert res["infeasible"] == {task: ["ppo"]} and res["above_bound"] == {}
     assert task not in res["aggregated_tasks"]
     from agents.sweep.leaderboard import leaderboard_markdown
 
     board = leaderboard_markdown(res, [])
-    assert "**ppo** (infeasible)" in board and "The oracle is beaten" not in board
+    assert "**ppo** (infeasible)" in board and "Above the hindsight bound" not in board
     assert "cost limit 2 per suite episode" in board
 
-    learner(cost=0.0)  # the same returns at no cost: the oracle would not be the optimum
+    learner(cost=0.0)  # the same returns at no cost: no controller can do that
     res = gather(m, tmp_path, n_resamples=100)
-    assert res["oracle_beaten"] == {task: ["ppo"]} and res["infeasible"] == {task: []}
-    assert "The oracle is beaten on this task" in leaderboard_markdown(res, [])
+    assert res["above_bound"] == {task: ["ppo"]} and res["infeasible"] == {task: []}
+    assert "Above the hindsight bound on this task" in leaderboard_markdown(res, [])
+
+    run = dict(oracle, costs=[0.0] * (len(oracle["costs"]) - 1) + [3.0])  # mean 3/n <= 2
+    key = f"ppo/{task}/seed_0"
+    ledger_path(tmp_path, key).write_text(json.dumps(
+        {"key": key, "status": "done", "kind": "learner", "algo": "ppo", "task": task,
+         "seed": 0, "timesteps": 10, "train_wall_time_s": 1.0, "agents": {"ppo": run}}))
+    rows = {r["agent"]: r for r in gather(m, tmp_path, n_resamples=100)["tasks"][task]}
+    assert rows["ppo"]["mean_cost"] <= 2.0 and rows["ppo"]["feasible"] is False
+    assert rows["ppo"]["feasible_episodes"] == pytest.approx(1 - 1 / len(oracle["costs"]))
 
 
 def test_a_task_without_an_optimum_gets_raw_return_rows(tmp_path, monkeypatch):

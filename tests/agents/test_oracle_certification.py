@@ -44,16 +44,17 @@ def test_oracle_regret_is_never_below_the_tolerance(bench):
     assert worst >= -REGRET_TOL * weight, (env_id, worst)
 
 
-def test_oracle_returns_at_least_every_baseline_and_none_scores_above_one(bench):
+def test_no_agent_passes_the_bound_and_the_oracle_beats_the_setpoint_baselines(bench):
     env_id, out = bench
     results = out["results"]
     oracle = results["oracle"]
-    assert out["report"]["agents"]["oracle"]["normalized_score"] == pytest.approx(1.0)
+    assert out["report"]["score_top"] == "hindsight_bound"
     for name, res in results.items():
-        if name == "oracle":
-            continue
-        assert oracle.total_return >= res.total_return, (env_id, name)
         entry = out["report"]["agents"][name]
+        assert entry["episodes_above_bound"] == 0, (env_id, name)
+        assert entry["normalized_score"] <= 1.0 + 1e-12, (env_id, name)
+        if name in SETPOINT_BASELINES + ("random",):
+            assert oracle.total_return >= res.total_return, (env_id, name)
         score, (lo, hi) = entry["normalized_score"], entry["normalized_score_ci95"]
         # "not above 1 + its CI" (the report's paired bootstrap over suite episodes): the
         # lower end of the score's interval is not above 1

@@ -101,8 +101,11 @@ def small_report():
 def test_report_has_the_new_scores_with_cis(small_report):
     agents = small_report["agents"]
     assert set(agents) == {"random", "oracle", "untuned", "paper_rule"}
-    assert agents["oracle"]["gain_over_paper_rule"] == pytest.approx(1.0)
+    # the hindsight bound is 1: the greedy oracle closes most of the paper-to-top gap
+    assert 0.9 < agents["oracle"]["gain_over_paper_rule"] <= 1.0
     assert agents["paper_rule"]["gain_over_paper_rule"] == pytest.approx(0.0)
+    bound = small_report["bound"]
+    assert bound["lower"] <= bound["upper"] and bound["relative_gap_worst_episode"] <= 1e-3
     assert agents["untuned"]["gain_over_paper_rule"] < 0.0
     for name, a in agents.items():
         for key in ("normalized_score", "gain_over_paper_rule", "steady_state_regret_N"):
@@ -140,3 +143,23 @@ def test_report_aggregates_without_rliable_say_how_to_install_it(monkeypatch):
     assert agg["iqm"] == pytest.approx(statistics.iqm(m))
     assert agg["mean"] == pytest.approx(m.mean())
     assert all(np.isnan(agg["iqm_ci95"])) and ".[bench]" in agg["note"]
+
+
+def test_a_return_above_the_bound_is_flagged_never_scored(monkeypatch):
+    """A planted bound whose upper values sit below what the oracle returns: every report
+    says so, agent by agent, as a finding."""
+    import dataclasses
+
+    from slope_env import hindsight
+
+    real = hindsight.suite_bound
+
+    def planted(*args, **kwargs):
+        return [dataclasses.replace(b, upper=b.lower - 0.5) for b in real(*args, **kwargs)]
+
+    monkeypatch.setattr(hindsight, "suite_bound", planted)
+    out = run_benchmark(Benchmark("SlopeTraction-v0", n_episodes=4, n_blocks=2, n_slopes=3,
+                                  n_slips=3, settle_steps=10), models={})
+    report = out["report"]
+    assert report["agents"]["oracle"]["episodes_above_bound"] == 4
+    assert "ABOVE THE BOUND" in markdown_table(report)

@@ -38,7 +38,7 @@ log = logging.getLogger("slope_env.envs.table")
 #: Default size limit of the cache (``$SLOPE_ENV_CACHE_MAX_MB`` overrides it).
 CACHE_MAX_MB = 1024.0
 #: The only files the cache ever deletes.
-CACHE_PATTERNS = ("response-*.npz", "optimum-*.npz")
+CACHE_PATTERNS = ("response-*.npz", "optimum-*.npz", "bound-*.npz")
 
 T = TypeVar("T")
 

@@ -1,0 +1,123 @@
+"""The suite's bound, computed once and kept in the table cache.
+
+A bound file (``bound-<key>.npz`` in :func:`slope_env.envs.table.cache.cache_dir`) holds
+each episode's seed, lower and upper value, cost and action sequence. Its key covers the
+env id, its keywords, the seeds, the model and table it was computed on and the source of
+this package, so any change recomputes it. A file is used only if its checksum holds *and*
+its action sequences, replayed in the env, return exactly its lower values again (a
+planted or stale file cannot raise a score's top; its upper values are trusted to the
+checksum, as the tables are).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from slope_env.envs.table.cache import (
+    TableCacheWarning,
+    cache_dir,
+    key_of,
+    mark_used,
+    model_identity,
+    read_arrays,
+    source_hash,
+    write_arrays,
+)
+
+from .bound import EpisodeBound, bound_trajectories, setup_of
+from .trajectory import BoundError, make_episode_env, record_trajectories
+
+log = logging.getLogger("slope_env.hindsight")
+
+_NAMES = ("seed", "lower", "upper", "lower_cost", "search_value", "actions", "n_actions")
+
+
+def _description(env: Any, env_id: str, env_kwargs: dict[str, Any], seeds: Sequence[int]
+                 ) -> dict[str, Any]:
+    setup = setup_of(env)
+    here = Path(__file__).resolve().parent
+    models = ([setup.model] if setup.pool is None
+              else [setup.pool.models[k] for k in range(len(setup.pool.models))])
+    return {"kind": "hindsight-bound", "env_id": env_id,
+            "env_kwargs": json.dumps(env_kwargs, sort_keys=True, default=str),
+            "seeds": [int(s) for s in seeds],
+            "models": [model_identity(m) for m in models], "grid": setup.grid.spec(),
+            "code": source_hash(*sorted(here.glob("*.py")))}
+
+
+def _to_arrays(bounds: Sequence[EpisodeBound], steps: int) -> dict[str, np.ndarray]:
+    actions = np.full((len(bounds), steps, 2), np.nan)
+    for k, b in enumerate(bounds):
+        actions[k, :len(b.actions)] = b.actions
+    return {"seed": np.array([b.seed for b in bounds], dtype=np.int64),
+            "lower": np.array([b.lower for b in bounds]),
+            "upper": np.array([b.upper for b in bounds]),
+            "lower_cost": np.array([b.lower_cost for b in bounds]),
+            "search_value": np.array([b.search_value for b in bounds]),
+            "actions": actions,
+            "n_actions": np.array([len(b.actions) for b in bounds], dtype=np.int64)}
+
+
+def _from_arrays(a: dict[str, np.ndarray]) -> list[EpisodeBound]:
+    return [EpisodeBound(int(a["seed"][k]), float(a["lower"][k]), float(a["upper"][k]),
+                         float(a["lower_cost"][k]), float(a["search_value"][k]),
+                         a["actions"][k, :int(a["n_actions"][k])])
+            for k in range(len(a["seed"]))]
+
+
+def _replays(env: Any, bounds: Sequence[EpisodeBound]) -> bool:
+    """Whether every stored action sequence returns exactly its stored lower value."""
+    for b in bounds:
+        env.reset(seed=b.seed)
+        total = 0.0
+        for a in b.actions:
+            _, r, terminated, truncated, _ = env.step(a)
+            total += float(r)
+        if total != b.lower or not (terminated or truncated):
+            return False
+    return True
+
+
+def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
+                directory: Path | None = None) -> list[EpisodeBound]:
+    """:func:`.bound.hindsight_bound` of the episodes of ``seeds``, from the cache when a
+    verified file is there (see the module docstring), else computed and stored."""
+    env_kwargs = dict(env_kwargs or {})
+    env = make_episode_env(env_id, env_kwargs)
+    try:
+        description = _description(env, env_id, env_kwargs, seeds)
+        folder = cache_dir() if directory is None else Path(directory)
+        path = folder / f"bound-{key_of(description)}.npz"
+        if path.is_file():
+            try:
+                arrays, _ = read_arrays(path, {"description": description}, _NAMES)
+                bounds = _from_arrays(arrays)
+                if _replays(env, bounds):
+                    mark_used(path)
+                    return bounds
+                raise ValueError("its action sequences do not replay to its lower values")
+            except (OSError, ValueError, KeyError) as exc:
+                warnings.warn(f"the cached bound {path} is not used ({exc}); recomputing",
+                              TableCacheWarning, stacklevel=2)
+        horizon = env.spec.max_episode_steps if env.spec is not None else None
+        if horizon is None:
+            raise BoundError(f"{env_id}: the hindsight bound needs an episode time limit")
+        bounds = bound_trajectories(env, record_trajectories(env, seeds))
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            write_arrays(path, _to_arrays(bounds, horizon), {"description": description})
+        except OSError as exc:  # a read-only cache: the bound is still returned
+            log.warning("could not store the bound in %s: %s", path, exc)
+        return bounds
+    finally:
+        env.close()
+
+
+__all__ = ["suite_bound"]
