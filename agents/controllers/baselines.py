@@ -11,11 +11,15 @@ target and then holds it (``a = 0``).
 name                    target
 ======================  =================================================================
 ``oracle``              the task's own optimum ``env.task_optimum(terrain slope, measured
-                        slip)`` (the one ``info`` reports), the terrain slope read off the
-                        clinometer by taking away the body pitch the model predicts at the
-                        current (e, H); on a front-load-constrained task (W_f >= f W) it
-                        keeps a front-load margin :data:`ORACLE_FRONT_LOAD_MARGIN`
+                        slip)`` (the one ``info`` reports) on the table of each episode's
+                        soil, the terrain slope read off the clinometer by taking away the
+                        body pitch the model predicts at the current (e, H); on a
+                        front-load-constrained task (W_f >= f W) it keeps a front-load
+                        margin :data:`ORACLE_FRONT_LOAD_MARGIN`
 ``paper_rule``          the paper's recommendation e = 1/6, H = 35 cm (the safety-box corner)
+``fitted_rule``         a closed-form rule of the observation alone, its constants fitted
+                        offline on the id's training distribution
+                        (:mod:`agents.controllers.fitted_rule`)
 ``untuned``             the vehicle as built: e = 0, H = 0 cm
 ``front_load_tracker``  H = 0 and the e at which rigid-body statics puts W_f at (f + margin)
                         W on the *measured* slope: no soil model, no table
@@ -29,6 +33,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from agents.controllers.fitted_rule import load_rule
 
 OBS_SLOPE, OBS_SLIP, OBS_ECCENTRICITY, OBS_HOOK_HEIGHT = 0, 1, 2, 3
 
@@ -114,6 +120,29 @@ class PaperRuleAgent(SetpointAgent):
         super().__init__(env, PAPER_ECCENTRICITY, PAPER_HOOK_HEIGHT)
 
 
+class FittedRuleAgent(SetpointAgent):
+    """The env id's fitted rule (``agents/controllers/fitted_rules.yml``): targets from the
+    clinometer and slip-meter readings alone, clipped to the mechanism's range."""
+
+    name = "fitted_rule"
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        base = _unwrapped(env)
+        spec = getattr(env, "spec", None) or getattr(base, "spec", None)
+        if spec is None:
+            raise TypeError(f"{type(base).__name__} has no spec: the fitted rule is looked "
+                            "up by the env id it was made with (gymnasium.make)")
+        self.env_id = spec.id
+        self.rule = load_rule(self.env_id)
+        self.eccentricity_range = tuple(base.eccentricity_range)
+        self.hook_height_range = tuple(base.hook_height_range)
+
+    def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e, h = self.rule.targets(obs[:, OBS_SLOPE], obs[:, OBS_SLIP])
+        return np.clip(e, *self.eccentricity_range), np.clip(h, *self.hook_height_range)
+
+
 class UntunedAgent(SetpointAgent):
     """The untuned vehicle: e = 0, H = 0 cm (score 0 by definition)."""
 
@@ -141,14 +170,14 @@ class OracleAgent(SetpointAgent):
         super().__init__(env)
         base = _unwrapped(env)
         _require(base, ("table",))
-        self.table = base.table
+        self.env = base
+        self.row_envs: list[Any] | None = None
         self.eccentricity_range = tuple(base.eccentricity_range)
         self.hook_height_range = tuple(base.hook_height_range)
-        # the task's own optimum (what info reports, e.g. the constrained one); with a
-        # randomised soil the agent cannot know the episode's soil: the table it was
-        # built with, as before
-        own = getattr(getattr(base, "setup", None), "task_optimum_values", None) is not None
-        self._optimum = base.task_optimum if own else self.table.optimum
+        # the task's own optimum (what info reports, e.g. the constrained one), else the
+        # safety box's optimum of the table
+        self.own_optimum = getattr(getattr(base, "setup", None), "task_optimum_values",
+                                   None) is not None
         self.front_load_fraction = getattr(base, "front_load_fraction", None)
         self.weight = float(getattr(base, "weight", 5880.0))
         if not (np.isfinite(front_load_margin) and 0.0 <= front_load_margin < 0.5):
@@ -156,40 +185,72 @@ class OracleAgent(SetpointAgent):
                              "W in [0, 0.5)")
         self.front_load_margin = float(front_load_margin)
 
-    def terrain_slope(self, obs: np.ndarray) -> np.ndarray:
-        """The terrain slope β (rad) with β + θ_t(β, i, e, H) = the measured slope."""
+    def bind_envs(self, envs: list[gym.Env]) -> None:
+        """The envs of the rows of the next ``predict`` (:class:`~agents.evaluation.rollouts.
+        EnvPool` calls it before each one): each row is steered on its own env's table, the
+        table of that episode's soil. Without it every row uses the env the oracle was
+        built on, with that env's current soil."""
+        self.row_envs = [_unwrapped(e) for e in envs]
+
+    @property
+    def table(self) -> Any:
+        """The table of the current episode of the env the oracle was built on."""
+        return self.env.table
+
+    def _row_groups(self, n: int) -> list[tuple[Any, np.ndarray]]:
+        """(env, rows) pairs: the rows whose episodes share one table."""
+        if self.row_envs is None or len(self.row_envs) != n:
+            return [(self.env, np.arange(n))]
+        groups: dict[int, tuple[Any, list[int]]] = {}
+        for k, env in enumerate(self.row_envs):
+            groups.setdefault(id(env.table), (env, []))[1].append(k)
+        return [(env, np.array(rows)) for env, rows in groups.values()]
+
+    def terrain_slope(self, obs: np.ndarray, table: Any = None) -> np.ndarray:
+        """The terrain slope β (rad) with β + θ_t(β, i, e, H) = the measured slope, on
+        ``table`` (default: :attr:`table`)."""
+        table = self.table if table is None else table
         measured = obs[:, OBS_SLOPE]
         args = (obs[:, OBS_SLIP], obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
         beta = measured
         for _ in range(3):
-            pitch = self.table.lookup(beta, *args)["inclination"]
+            pitch = table.lookup(beta, *args)["inclination"]
             beta = np.where(np.isfinite(pitch), measured - pitch, beta)
         return beta
 
     def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        beta, slip = self.terrain_slope(obs), obs[:, OBS_SLIP]
-        e_opt, h_opt, _ = self._optimum(beta, slip)
+        e_out, h_out = np.empty(obs.shape[0]), np.empty(obs.shape[0])
+        for env, rows in self._row_groups(obs.shape[0]):
+            e_out[rows], h_out[rows] = self._targets_on(env, obs[rows])
+        return e_out, h_out
+
+    def _targets_on(self, env: Any, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        table = env.table
+        beta, slip = self.terrain_slope(obs, table), obs[:, OBS_SLIP]
+        optimum = env.task_optimum if self.own_optimum else table.optimum
+        e_opt, h_opt, _ = optimum(beta, slip)
         e_opt = np.clip(np.broadcast_to(e_opt, obs.shape[:1]), *self.eccentricity_range)
         h_opt = np.clip(np.broadcast_to(h_opt, obs.shape[:1]), *self.hook_height_range)
         if self.front_load_fraction is not None and self.front_load_margin > 0:
             e_opt = self.eccentricity_at_front_load(
                 beta, slip, h_opt, (self.front_load_fraction + self.front_load_margin)
-                * self.weight, e_opt)
+                * self.weight, e_opt, table=table)
         return e_opt, h_opt
 
     def eccentricity_at_front_load(self, slope, slip, hook_height, front_load, e_start,
-                                   iterations: int = 4) -> np.ndarray:
+                                   iterations: int = 4, table: Any = None) -> np.ndarray:
         """The e [-] where the table's W_f(slope, slip, e, H) equals ``front_load`` [N] at
         the lowest e <= ``e_start`` reachable by Newton steps (W_f falls with e; it is
         piecewise linear in e on the table, so a few steps land on it), clipped to the
         mechanism's range. T_D depends on (e, H) only through W_f (docs/constrained.md),
-        so moving e at fixed H is the whole margin."""
+        so moving e at fixed H is the whole margin. ``table``: default :attr:`table`."""
+        table = self.table if table is None else table
         e = np.array(e_start, dtype=np.float64)
         lo, hi = self.eccentricity_range
         de = 1e-4
         for _ in range(iterations):
-            w0 = self.table.lookup(slope, slip, e, hook_height)["front_load"]
-            w1 = self.table.lookup(slope, slip, e - de, hook_height)["front_load"]
+            w0 = table.lookup(slope, slip, e, hook_height)["front_load"]
+            w1 = table.lookup(slope, slip, e - de, hook_height)["front_load"]
             slope_w = (w1 - w0) / de  # -dW_f/de > 0
             step = np.where(slope_w > 0, (w0 - front_load) / np.maximum(slope_w, 1e-9), 0.0)
             e = np.clip(e + step, lo, hi)
@@ -261,6 +322,7 @@ class RandomAgent(BaselineAgent):
 BASELINES: dict[str, type[BaselineAgent]] = {
     "oracle": OracleAgent,
     "paper_rule": PaperRuleAgent,
+    "fitted_rule": FittedRuleAgent,
     "untuned": UntunedAgent,
     "front_load_tracker": FrontLoadTrackerAgent,
     "random": RandomAgent,
@@ -269,7 +331,7 @@ BASELINES: dict[str, type[BaselineAgent]] = {
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0) -> BaselineAgent:
     """Build a baseline by name (a key of :data:`BASELINES`: ``oracle``, ``paper_rule``,
-    ``untuned``, ``front_load_tracker``, ``random``)."""
+    ``fitted_rule``, ``untuned``, ``front_load_tracker``, ``random``)."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; choose from {sorted(BASELINES)}")
     cls = BASELINES[name]

@@ -24,6 +24,9 @@ START_KEYS = ("eccentricity", "hook_height")
 
 
 class Agent(Protocol):
+    """SB3's ``predict``. An agent that also has ``bind_envs(envs)`` (the oracle, which
+    reads each episode's own table) is handed the envs of the rows before each call."""
+
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
         deterministic: bool = True,
@@ -112,6 +115,8 @@ class EnvPool:
         step = 0
         while not done.all() and (max_steps is None or step < max_steps):
             active = np.flatnonzero(~done)
+            if hasattr(agent, "bind_envs"):
+                agent.bind_envs([envs[k] for k in active])
             actions, new_state = agent.predict(
                 obs[active], state=None if state is None else tuple(s[:, active] for s in state),
                 episode_start=episode_starts[active], deterministic=deterministic)

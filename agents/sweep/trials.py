@@ -2,10 +2,10 @@
 with one seed (:func:`agents.training.trainer.train`), then run the trained agent on the
 task's benchmark suite (the env as registered, seeds ``1 000 000 + k``; training seeds stay
 below 100 000, as :func:`agents.environments.check_training_seed` enforces). A baselines
-trial runs the baselines (oracle, paper_rule, untuned, random) on the same suite. Each
-finished trial writes its per-episode numbers to the ledger (:mod:`agents.sweep.ledger`);
-a trial started again reads its record back, and a training that left checkpoints resumes
-from the last one.
+trial runs the baselines (oracle, paper_rule, fitted_rule, untuned, random) on the same
+suite. Each finished trial writes its per-episode numbers to the ledger
+(:mod:`agents.sweep.ledger`); a trial started again reads its record back, and a training
+that left checkpoints resumes from the last one.
 """
 
 from __future__ import annotations

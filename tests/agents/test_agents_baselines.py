@@ -226,3 +226,46 @@ def test_training_env_for_ppo_lagrangian_on_stable():
     assert sum(costs) > 0 and wrapper.pop_episode_costs()  # e = 0.3 violates: cost counted
     assert make_env(STABLE).unwrapped.cost_limit_for(kwargs["max_episode_steps"]) == 0.2
     venv.close()
+
+
+def test_random_soil_oracle_steers_each_episode_on_its_own_soil():
+    pool = EnvPool("SlopeTractionRandomSoil-v0", 2)
+    try:
+        oracle = make_baseline("oracle", pool.envs[0])
+        # two held-out-range episodes on different soils, soil 0 in neither
+        seeds = [s for s in range(500_000, 500_100)
+                 if pool.envs[0].reset(seed=s)[1]["soil_index"] != 0][:40]
+        soils = {}
+        for s in seeds:
+            soils.setdefault(pool.envs[0].reset(seed=s)[1]["soil_index"], s)
+        (soil_a, seed_a), (soil_b, seed_b) = list(soils.items())[:2]
+        pool.envs[0].reset(seed=seed_a)
+        pool.envs[1].reset(seed=seed_b)
+        soil_0 = pool.envs[0].unwrapped.setup.pool.table(0)
+        # per row, a reading (slope, slip) where the episode's soil and soil 0 disagree on H
+        grid = np.array([[m, i, 1 / 6, 35.0] for m in np.linspace(0, 0.17, 35)
+                         for i in np.linspace(0.05, 0.4, 36)])
+        obs = []
+        for env in pool.envs:
+            table = env.unwrapped.table
+            assert table is env.unwrapped.setup.pool.table(env.unwrapped.soil_index)
+            own = table.optimum(oracle.terrain_slope(grid, table), grid[:, 1])[1]
+            other = soil_0.optimum(oracle.terrain_slope(grid, soil_0), grid[:, 1])[1]
+            obs.append(grid[np.argmax(np.abs(own - other))])
+        obs = np.array(obs)
+        oracle.bind_envs(pool.envs)
+        e, h = oracle.targets(obs)
+        for k, env in enumerate(pool.envs):
+            table = env.unwrapped.table
+            e_opt, h_opt, _ = table.optimum(oracle.terrain_slope(obs[k:k + 1], table),
+                                            obs[k:k + 1, 1])
+            np.testing.assert_allclose([e[k], h[k]], [e_opt[0], h_opt[0]], rtol=1e-12)
+            h_soil_0 = soil_0.optimum(oracle.terrain_slope(obs[k:k + 1], soil_0),
+                                      obs[k:k + 1, 1])[1][0]
+            assert abs(h[k] - h_soil_0) > 5.0  # soil 0's table would steer elsewhere
+        # a rollout binds the rows' envs before each predict
+        pool.run(oracle, [seed_a, seed_b], max_steps=2)
+        assert [type(r).__name__ for r in oracle.row_envs] == ["SlopeTractionEnv"] * 2
+        assert {r.soil_index for r in oracle.row_envs} == {soil_a, soil_b}
+    finally:
+        pool.close()

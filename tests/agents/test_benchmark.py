@@ -100,7 +100,7 @@ def test_a_finished_trial_is_read_back_not_rerun(tmp_path):
     trial = m.trials()[0]
     assert trial["kind"] == "baselines"
     first = run_trial(trial, m, tmp_path)
-    assert set(first["agents"]) == {"oracle", "paper_rule", "untuned", "random"}
+    assert set(first["agents"]) == {"oracle", "paper_rule", "fitted_rule", "untuned", "random"}
     assert read_ledger(tmp_path, trial["key"]) == first
     again = run_trial(trial, m, tmp_path)
     assert again == read_ledger(tmp_path, trial["key"])
@@ -189,7 +189,7 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     assert set(results["tasks"]) == set(matrix.tasks)
     for task, rows in results["tasks"].items():
         by = {r["agent"]: r for r in rows}
-        assert set(by) == {"oracle", "paper_rule", "untuned", "random", "ppo"}, task
+        assert set(by) == {"oracle", "paper_rule", "fitted_rule", "untuned", "random", "ppo"}, task
         ppo = by["ppo"]
         assert ppo["n_runs"] == len(matrix.seeds) and ppo["ci_over"] == "runs"
         assert ppo["timesteps"] == matrix.timesteps["ppo"]
