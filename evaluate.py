@@ -2,7 +2,7 @@
 
     python evaluate.py                               # the default train.py model(s) + baselines
     python evaluate.py --model path/to/model.zip     # any trained model + baselines
-    python evaluate.py --baselines oracle paper_rule # baselines only
+    python evaluate.py --baselines greedy_oracle paper_rule  # baselines only
 
 A model is read as data, never unpickled: model.zip with the config.yml and
 vecnormalize.json of its run folder (docs/security.md). Every argument and every model is

@@ -2,7 +2,7 @@
 
 ::
 
-    python -m agents.datasets --env SlopeTraction-v0 --agent oracle --episodes 100 \\
+    python -m agents.datasets --env SlopeTraction-v0 --agent greedy_oracle --episodes 100 \\
         --dataset-id slope_env/traction/oracle-v0
     python -m agents.datasets --model runs/SlopeTraction-v0/ppo_seed0 --episodes 100 \\
         --dataset-id slope_env/traction/ppo-v0
@@ -163,7 +163,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--env", default=DEFAULT_ENV_ID, help="env id (default %(default)s)")
     who = p.add_mutually_exclusive_group()
     who.add_argument("--agent", choices=sorted(BASELINES), default=None,
-                     help="a baseline agent (default oracle, unless --model)")
+                     help="a baseline agent (default greedy_oracle, unless --model)")
     who.add_argument("--model", type=Path, default=None,
                      help="a trained run folder or its model.zip (loaded by the safe loader)")
     p.add_argument("--episodes", type=int, default=100, help="episodes (default %(default)s)")
@@ -202,7 +202,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise DatasetError(str(exc)) from exc
             name = agent.algo
         else:
-            name = args.agent or "oracle"
+            name = args.agent or "greedy_oracle"
             agent = make_baseline(name, env, seed=args.seed)
         dataset = collect_dataset(args.env, agent, args.dataset_id, args.episodes,
                                   seed=args.seed, env_kwargs=env_kwargs, algorithm_name=name,

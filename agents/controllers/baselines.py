@@ -153,7 +153,8 @@ class UntunedAgent(SetpointAgent):
 
 
 class OracleAgent(SetpointAgent):
-    """Steer toward the analytical optimum for the observed slope and slip (score 1).
+    """Steer toward the per-step model optimum at the observed slope and slip (greedy: it
+    never looks ahead; the scores' 1 is the hindsight bound, slope_env.hindsight).
 
     The clinometer reads the terrain slope plus the body's pitch θ_t, and the pitch moves
     with e and H (load transfer changes the sinkages). The oracle knows the model, so it
@@ -164,7 +165,7 @@ class OracleAgent(SetpointAgent):
     and 35 cm, settle H in between.
     """
 
-    name = "oracle"
+    name = "greedy_oracle"
 
     def __init__(self, env: gym.Env, front_load_margin: float | None = None):
         super().__init__(env)
@@ -329,7 +330,7 @@ class RandomAgent(BaselineAgent):
 
 
 BASELINES: dict[str, type[BaselineAgent]] = {
-    "oracle": OracleAgent,
+    "greedy_oracle": OracleAgent,
     "paper_rule": PaperRuleAgent,
     "fitted_rule": FittedRuleAgent,
     "untuned": UntunedAgent,
@@ -339,7 +340,7 @@ BASELINES: dict[str, type[BaselineAgent]] = {
 
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0) -> BaselineAgent:
-    """Build a baseline by name (a key of :data:`BASELINES`: ``oracle``, ``paper_rule``,
+    """Build a baseline by name (a key of :data:`BASELINES`: ``greedy_oracle``, ``paper_rule``,
     ``fitted_rule``, ``untuned``, ``front_load_tracker``, ``random``)."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; choose from {sorted(BASELINES)}")

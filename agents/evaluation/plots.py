@@ -31,7 +31,7 @@ def plot_learning_curves(histories: dict[str, list[dict[str, Any]]], path: Path,
         y = [h.get(key, np.nan) for h in history]
         ax.plot(x, y, marker="o", ms=3, label=label)
     if key == "normalized_score":
-        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="oracle (1)")
+        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="greedy oracle (1)")
         ax.axhline(0.0, color="grey", lw=0.8, ls=":", label="untuned (0)")
         ax.axhline(0.95, color="tab:red", lw=0.6, ls="-.", label="target 0.95")
         ax.set_ylabel("normalised score (held-out episodes)")

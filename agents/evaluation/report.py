@@ -104,7 +104,7 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
                   baselines: list[str] | None = None, seed: int = 0) -> dict[str, Any]:
     """Evaluate ``models`` and the named baselines; return the report and the figures' data."""
     baselines = list(BASELINES) if baselines is None else baselines
-    for required in ("oracle", "untuned", "paper_rule"):  # the references of the scores
+    for required in ("greedy_oracle", "untuned", "paper_rule"):  # the references of the scores
         if required not in baselines:
             baselines.append(required)
     seeds = suite_seeds(bench.n_episodes)
@@ -123,7 +123,7 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
         if name != "random":
             maps[name] = policy_map(agent, map_pool, n_slopes=bench.n_slopes,
                                     n_slips=bench.n_slips, settle_steps=bench.settle_steps)
-    oracle, untuned, paper = results["oracle"], results["untuned"], results["paper_rule"]
+    oracle, untuned, paper = results["greedy_oracle"], results["untuned"], results["paper_rule"]
     bounds = _suite_bound(bench, seeds) if bench.bound else None
     top = oracle if bounds is None else bound_result(bounds)
 
@@ -136,7 +136,7 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
         "policy_map_grid": {"n_slopes": bench.n_slopes, "n_slips": bench.n_slips,
                             "settle_steps": bench.settle_steps,
                             "env_kwargs": map_pool.env_kwargs},
-        "score_top": "oracle" if bounds is None else "hindsight_bound",
+        "score_top": "greedy_oracle" if bounds is None else "hindsight_bound",
         "agents": {},
     }
     if bounds is not None:
@@ -308,7 +308,7 @@ def markdown_table(report: dict[str, Any]) -> str:
 
 def _top_words(report: dict[str, Any]) -> str:
     return ("the hindsight bound (the best return any controller can reach)"
-            if report.get("score_top") == "hindsight_bound" else "oracle")
+            if report.get("score_top") == "hindsight_bound" else "greedy_oracle")
 
 
 def acceptance_text(rule: Acceptance = ACCEPTANCE) -> str:
@@ -364,8 +364,8 @@ def write_report(bench_out: dict[str, Any], out_dir: Path, trace_agents: list[st
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ppo = [n for n, a in report["agents"].items() if a["kind"] != "baseline"]
-    map_agents = map_agents or (ppo[:1] + ["oracle"] if ppo else ["oracle"])
-    trace_agents = trace_agents or (ppo[:1] + ["oracle", "paper_rule", "untuned"])
+    map_agents = map_agents or (ppo[:1] + ["greedy_oracle"] if ppo else ["greedy_oracle"])
+    trace_agents = trace_agents or (ppo[:1] + ["greedy_oracle", "paper_rule", "untuned"])
     figures: list[Path] = []
     for name in map_agents:
         if name in maps:

@@ -159,8 +159,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         limit = limits[task]
         base = records.get(f"baselines/{task}")
         refs = None
-        if base and {"oracle", "untuned", "paper_rule"} <= set(base["agents"]):
-            refs = dict(base["agents"], top=score_top(task, base["agents"]["oracle"]))
+        if base and {"greedy_oracle", "untuned", "paper_rule"} <= set(base["agents"]):
+            refs = dict(base["agents"], top=score_top(task, base["agents"]["greedy_oracle"]))
             normalised_tasks.append(task)
         rows = []
         if base:

@@ -17,7 +17,7 @@ import gymnasium as gym
 from agents.config.algorithms import ALGORITHMS
 from agents.environments import is_slope_env, register_envs
 
-BASELINE_NAMES = ("oracle", "paper_rule", "fitted_rule", "untuned", "random")
+BASELINE_NAMES = ("greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random")
 
 
 def matrix_algorithms() -> list[str]:

@@ -36,7 +36,7 @@ class HeldOutEvalCallback(BaseCallback):
         self.references: dict[str, float] | None = None
         try:
             refs = {}
-            for name in ("oracle", "untuned"):
+            for name in ("greedy_oracle", "untuned"):
                 agent = make_baseline(name, self.pool.envs[0])
                 refs[name] = sum(ep.total_reward for ep in self.pool.run(agent, self.seeds))
             self.references = refs
@@ -63,7 +63,7 @@ class HeldOutEvalCallback(BaseCallback):
             entry.update(self.extras())
         if self.references is not None:
             entry["normalized_score"] = normalized_score(
-                total, self.references["oracle"], self.references["untuned"]
+                total, self.references["greedy_oracle"], self.references["untuned"]
             )
         self.history.append(entry)
         for key in ("normalized_score", "mean_return", "mean_regret_N", "mean_cost"):

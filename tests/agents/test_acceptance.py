@@ -24,7 +24,7 @@ def maps():
     pool = EnvPool(ENV_ID, 50, map_env_kwargs(ENV_ID, {}))
     env = pool.envs[0]
     out = {name: policy_map(make_baseline(name, env), pool, settle_steps=30)
-           for name in ("oracle", "paper_rule")}
+           for name in ("greedy_oracle", "paper_rule")}
     out["table"] = env.unwrapped.table
     yield out
     pool.close()
@@ -46,7 +46,7 @@ def _plant_h(pm, table, cell, hook_height: float):
 
 
 def test_h_range_near_the_zero_line_is_as_measured(maps):
-    pm = maps["oracle"]
+    pm = maps["greedy_oracle"]
     # at e = 1/6: 22.8 N at (2°, 0.05), 12.8 N at (6°, 0.40), 11.0 N at (3°, 0.10)
     for (deg, slip), newtons in {(2, 0.05): 22.8, (6, 0.40): 12.8, (3, 0.10): 11.0}.items():
         assert pm.td_range_H[_cell(pm, deg, slip)] == pytest.approx(newtons, abs=0.2)
@@ -54,14 +54,14 @@ def test_h_range_near_the_zero_line_is_as_measured(maps):
 
 
 def test_the_oracle_passes_and_the_paper_rule_fails(maps):
-    oracle, paper = RULE.judge(maps["oracle"]), RULE.judge(maps["paper_rule"])
+    oracle, paper = RULE.judge(maps["greedy_oracle"]), RULE.judge(maps["paper_rule"])
     assert oracle["passes"] and oracle["max_td_gap_frac_W"] < 1e-6
     assert not paper["passes"] and not paper["td_ok"] and not paper["H_ok"]
     assert paper["max_td_gap_frac_W"] == pytest.approx(0.0276, abs=5e-4)
 
 
 def test_a_wrong_h_where_it_matters_fails(maps):
-    pm, table = maps["oracle"], maps["table"]
+    pm, table = maps["greedy_oracle"], maps["table"]
     _, judge_h = RULE.judged(pm)
     cell = _cell(pm, 2, 0.05)  # next to the T_D = 0 line, |T_D_opt| > 1 % W, H range 22.8 N
     assert judge_h[cell]
@@ -72,7 +72,7 @@ def test_a_wrong_h_where_it_matters_fails(maps):
 
 
 def test_a_wrong_h_where_it_does_not_matter_passes(maps):
-    pm, table = maps["oracle"], maps["table"]
+    pm, table = maps["greedy_oracle"], maps["table"]
     _, judge_h = RULE.judged(pm)
     unjudged = np.argwhere(~judge_h)
     assert 0 < len(unjudged) < judge_h.size // 4  # the cells along the T_D = 0 line
@@ -88,7 +88,7 @@ def test_a_wrong_h_where_it_does_not_matter_passes(maps):
 def test_t_d_tolerances_leave_no_room_for_a_wrong_h(maps):
     """Where H is not judged the whole H range stays inside the T_D tolerance; where it is,
     a wrong H costs more than that tolerance (taking H to the other end of its range)."""
-    pm, table = maps["oracle"], maps["table"]
+    pm, table = maps["greedy_oracle"], maps["table"]
     tol = RULE.td_tolerance(pm)
     _, judge_h = RULE.judged(pm)
     assert (pm.td_range_H[~judge_h] <= tol[~judge_h]).all()
@@ -103,7 +103,7 @@ def test_t_d_tolerances_leave_no_room_for_a_wrong_h(maps):
 
 
 def test_on_a_line_optimum_e_and_h_are_never_judged(maps):
-    pm = maps["oracle"]
+    pm = maps["greedy_oracle"]
     h = pm.hook_height.copy()
     h[_cell(pm, 2, 0.05)] = 17.0  # T_D left at T_D_opt: on a line, another point of it
     on_line = dataclasses.replace(pm, hook_height=h, optimum_is_line=True)
@@ -117,7 +117,7 @@ def test_on_a_line_optimum_e_and_h_are_never_judged(maps):
 
 
 def test_a_settled_state_with_a_cost_fails(maps):
-    pm = maps["oracle"]
+    pm = maps["greedy_oracle"]
     assert pm.cost is not None and RULE.judge(pm)["cost_ok"]
     cost = pm.cost.copy()
     cost[0, 0] = 1.0

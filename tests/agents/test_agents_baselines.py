@@ -92,12 +92,12 @@ def test_oracle_scores_just_below_the_bound_and_beats_every_setpoint_baseline():
     out = run_benchmark(Benchmark(ENV_ID, n_episodes=8, n_blocks=2, n_slopes=3, n_slips=3,
                                   settle_steps=20), models={})
     agents = out["report"]["agents"]
-    assert 0.99 < agents["oracle"]["normalized_score"] <= 1.0
+    assert 0.99 < agents["greedy_oracle"]["normalized_score"] <= 1.0
     assert agents["untuned"]["normalized_score"] == pytest.approx(0.0)
     for name in ("paper_rule", "untuned", "random"):
-        assert agents["oracle"]["total_return"] >= agents[name]["total_return"]
+        assert agents["greedy_oracle"]["total_return"] >= agents[name]["total_return"]
     # the oracle's only regret is the ramp from e = 0, H = 0 at the start of each episode
-    assert agents["oracle"]["mean_regret_N"] < 0.1 * agents["untuned"]["mean_regret_N"]
+    assert agents["greedy_oracle"]["mean_regret_N"] < 0.1 * agents["untuned"]["mean_regret_N"]
 
 
 def test_paper_rule_numbers_agree_with_the_model(env):
@@ -161,7 +161,8 @@ def _obs_on_terrain(env, beta, slip, e, h):
 def test_every_baseline_is_known_by_name(stable_env):
     from agents.controllers.baselines import BASELINES
 
-    assert {"oracle", "paper_rule", "untuned", "front_load_tracker", "random"} <= set(BASELINES)
+    assert {"greedy_oracle", "paper_rule", "untuned", "front_load_tracker",
+            "random"} <= set(BASELINES)
     for name in BASELINES:
         actions, _ = make_baseline(name, stable_env).predict(np.zeros((3, 4)))
         assert actions.shape == (3, 2) and np.all(np.abs(actions) <= 1)
@@ -233,7 +234,7 @@ def test_training_env_for_ppo_lagrangian_on_stable():
 def test_random_soil_oracle_steers_each_episode_on_its_own_soil():
     pool = EnvPool("SlopeTractionRandomSoil-v0", 2)
     try:
-        oracle = make_baseline("oracle", pool.envs[0])
+        oracle = make_baseline("greedy_oracle", pool.envs[0])
         # two held-out-range episodes on different soils, soil 0 in neither
         seeds = [s for s in range(500_000, 500_100)
                  if pool.envs[0].reset(seed=s)[1]["soil_index"] != 0][:40]

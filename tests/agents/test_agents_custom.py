@@ -18,11 +18,11 @@ def test_a_function_agent_scores_as_the_paper_rule_it_reimplements():
     bench = Benchmark("SlopeTraction-v0", n_episodes=4, n_blocks=2, n_slopes=2, n_slips=2,
                       settle_steps=20, pool_size=4)
     out = run_benchmark(bench, {"mine": FunctionAgent(hold_paper_design, "mine")},
-                        baselines=["oracle", "untuned", "paper_rule"])
+                        baselines=["greedy_oracle", "untuned", "paper_rule"])
     agents = out["report"]["agents"]
     mine, paper = agents["mine"], agents["paper_rule"]
     assert mine["mean_return"] == pytest.approx(paper["mean_return"], abs=1e-9)
-    assert mine["mean_return"] < agents["oracle"]["mean_return"]
+    assert mine["mean_return"] < agents["greedy_oracle"]["mean_return"]
 
 
 def test_a_policy_returning_the_wrong_shape_or_nan_is_named():

@@ -100,7 +100,8 @@ def test_a_finished_trial_is_read_back_not_rerun(tmp_path):
     trial = m.trials()[0]
     assert trial["kind"] == "baselines"
     first = run_trial(trial, m, tmp_path)
-    assert set(first["agents"]) == {"oracle", "paper_rule", "fitted_rule", "untuned", "random"}
+    assert set(first["agents"]) == {"greedy_oracle", "paper_rule", "fitted_rule", "untuned",
+                                    "random"}
     assert read_ledger(tmp_path, trial["key"]) == first
     again = run_trial(trial, m, tmp_path)
     assert again == read_ledger(tmp_path, trial["key"])
@@ -114,7 +115,7 @@ def test_a_finished_trial_is_read_back_not_rerun(tmp_path):
     run_trial(trial, m, tmp_path)
     res = gather(m, tmp_path, n_resamples=100)
     rows = {r["agent"]: r for r in res["tasks"][TASK]}
-    assert 0.99 < rows["oracle"]["normalized_score"] <= 1.0  # the bound is 1
+    assert 0.99 < rows["greedy_oracle"]["normalized_score"] <= 1.0  # the bound is 1
     assert rows["paper_rule"]["gain_over_paper_rule"] == pytest.approx(0.0)
     assert res["missing_trials"] == ["ppo/SlopeTraction-v0/seed_0"]
 
@@ -189,7 +190,8 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     assert set(results["tasks"]) == set(matrix.tasks)
     for task, rows in results["tasks"].items():
         by = {r["agent"]: r for r in rows}
-        assert set(by) == {"oracle", "paper_rule", "fitted_rule", "untuned", "random", "ppo"}, task
+        assert set(by) == {"greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random",
+                           "ppo"}, task
         ppo = by["ppo"]
         assert ppo["n_runs"] == len(matrix.seeds) and ppo["ci_over"] == "runs"
         assert ppo["timesteps"] == matrix.timesteps["ppo"]
@@ -206,7 +208,7 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
             | set(results["constrained_tasks"])) == set(matrix.tasks)
     assert results["constrained_tasks"] == {"SlopeTractionStable-v1": 2.0}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
-    assert {"ppo,paper_rule", "oracle,ppo"} <= set(results["probability_of_improvement"])
+    assert {"ppo,paper_rule", "greedy_oracle,ppo"} <= set(results["probability_of_improvement"])
     board = (out / "leaderboard.md").read_text()
     for task in matrix.tasks:
         assert f"## {task}" in board
@@ -223,10 +225,10 @@ def test_a_task_whose_bound_is_passed_is_flagged_and_left_out_of_the_aggregates(
     record = run_trial(trial, m, tmp_path)
     res = gather(m, tmp_path, n_resamples=100)
     assert res["above_bound"] == {} and res["aggregated_tasks"] == [TASK]
-    assert set(res["aggregates"]["normalized_score"]) >= {"oracle", "paper_rule"}
+    assert set(res["aggregates"]["normalized_score"]) >= {"greedy_oracle", "paper_rule"}
     # make the paper's rule pass the hindsight bound on every episode (a broken env would)
     agents = record["agents"]
-    agents["paper_rule"]["returns"] = [r + 1.0 for r in agents["oracle"]["returns"]]
+    agents["paper_rule"]["returns"] = [r + 1.0 for r in agents["greedy_oracle"]["returns"]]
     ledger_path(tmp_path, trial["key"]).write_text(json.dumps(record))
     res = gather(m, tmp_path, n_resamples=100)
     assert res["above_bound"] == {TASK: ["paper_rule"]}
@@ -244,7 +246,7 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above
     task = "SlopeTractionStable-v1"
     m = _tiny(tasks=[task], algorithms=["ppo"])
     record = run_trial(m.trials()[0], m, tmp_path)
-    oracle = record["agents"]["oracle"]
+    oracle = record["agents"]["greedy_oracle"]
     assert max(oracle["costs"]) == 0.0
 
     def learner(cost: float) -> None:
@@ -260,7 +262,7 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above
     rows = {r["agent"]: r for r in res["tasks"][task]}
     assert res["constrained_tasks"] == {task: 2.0}
     assert rows["ppo"]["normalized_score"] > 1 and rows["ppo"]["feasible"] is False
-    assert rows["ppo"]["feasible_runs"] == 0 and rows["oracle"]["feasible"] is True
+    assert rows["ppo"]["feasible_runs"] == 0 and rows["greedy_oracle"]["feasible"] is True
     assert res["infeasible"] == {task: ["ppo"]} and res["above_bound"] == {}
     assert task not in res["aggregated_tasks"]
     from agents.sweep.leaderboard import leaderboard_markdown

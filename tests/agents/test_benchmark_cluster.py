@@ -71,7 +71,7 @@ def test_the_sweep_runs_on_a_running_cluster_with_address(ray_cluster, tmp_path)
     assert sorted(sweep["ran"]) == ["baselines/SlopeTraction-v0", "ppo/SlopeTraction-v0/seed_0"]
     results = json.loads((out / "results.json").read_text())
     assert results["missing_trials"] == []
-    assert {r["agent"] for r in results["tasks"]["SlopeTraction-v0"]} >= {"oracle", "ppo"}
+    assert {r["agent"] for r in results["tasks"]["SlopeTraction-v0"]} >= {"greedy_oracle", "ppo"}
     assert (out / "leaderboard.md").is_file()
     # the cluster outlives the sweep (the driver disconnected; it did not own it)
     assert session_pids(ray_cluster["sid"])

@@ -125,7 +125,7 @@ def test_train_writes_a_ppo_lagrangian_run_that_evaluate_loads_and_scores(lagran
 
     out = tmp_path / "eval"
     assert evaluate.main(["--env", ENV, "--model", str(run), "--episodes", "2",
-                          "--baselines", "oracle", "paper_rule", "untuned",
+                          "--baselines", "greedy_oracle", "paper_rule", "untuned",
                           "--output", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     entry = report["agents"]["ppo_lagrangian"]

@@ -25,7 +25,7 @@ REGRET_TOL = 0.001
 #: Slack of the oracle's settled front-load margin over its own target [fraction of W]:
 #: the table's interpolation.
 SETTLED_MARGIN_SLACK = 0.002
-SETPOINT_BASELINES = ("oracle", "paper_rule", "untuned")
+SETPOINT_BASELINES = ("greedy_oracle", "paper_rule", "untuned")
 
 
 @pytest.fixture(scope="module", params=list(ENV_IDS))
@@ -38,7 +38,7 @@ def bench(request):
 
 def test_oracle_regret_is_never_below_the_tolerance(bench):
     env_id, out = bench
-    oracle = out["results"]["oracle"]
+    oracle = out["results"]["greedy_oracle"]
     weight = out["report"]["vehicle_weight_N"]
     worst = min(float(ep.info["regret"].min()) for ep in oracle.episodes)
     assert worst >= -REGRET_TOL * weight, (env_id, worst)
@@ -47,7 +47,7 @@ def test_oracle_regret_is_never_below_the_tolerance(bench):
 def test_no_agent_passes_the_bound_and_the_oracle_beats_the_setpoint_baselines(bench):
     env_id, out = bench
     results = out["results"]
-    oracle = results["oracle"]
+    oracle = results["greedy_oracle"]
     assert out["report"]["score_top"] == "hindsight_bound"
     for name, res in results.items():
         entry = out["report"]["agents"][name]
@@ -73,8 +73,8 @@ def test_setpoint_baselines_have_zero_cost(bench):
 
 def test_oracle_passes_its_own_policy_map_acceptance(bench):
     env_id, out = bench
-    pm = out["maps"]["oracle"]
-    dev = out["report"]["agents"]["oracle"]["policy_map"]
+    pm = out["maps"]["greedy_oracle"]
+    dev = out["report"]["agents"]["greedy_oracle"]["policy_map"]
     assert dev["max_td_gap_frac_W"] <= ACCEPTANCE.td_tol_near, (env_id, dev)
     f = ENV_IDS[env_id].get("front_load_fraction")
     if f is None:

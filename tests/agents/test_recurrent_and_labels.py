@@ -121,10 +121,10 @@ def test_every_table_and_summary_line_names_the_algorithm():
     env.close()
     bench = Benchmark(env_id=ENV_ID, n_episodes=4, n_blocks=2, n_slopes=2, n_slips=2,
                       settle_steps=5, pool_size=4)
-    report = run_benchmark(bench, models, ["oracle", "untuned", "paper_rule"])["report"]
+    report = run_benchmark(bench, models, ["greedy_oracle", "untuned", "paper_rule"])["report"]
     assert {n: report["agents"][n]["kind"] for n in models} == {
         "a2c_seed_0": "a2c", "a2c_seed_1": "a2c", "sac": "sac"}
-    assert report["agents"]["oracle"]["kind"] == "baseline"
+    assert report["agents"]["greedy_oracle"]["kind"] == "baseline"
     assert set(report["aggregate"]) == {"a2c", "sac"}
     assert report["aggregate"]["a2c"]["runs"] == ["a2c_seed_0", "a2c_seed_1"]
     table = markdown_table(report)

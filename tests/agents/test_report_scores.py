@@ -67,7 +67,7 @@ def test_oracle_steady_state_regret_is_far_below_its_mean_regret():
     pool = EnvPool(ENV_ID, 4)
     from agents.controllers.baselines import make_baseline
 
-    res = evaluate_on_suite(make_baseline("oracle", pool.envs[0]), "oracle", pool,
+    res = evaluate_on_suite(make_baseline("greedy_oracle", pool.envs[0]), "greedy_oracle", pool,
                             suite_seeds(4))
     pool.close()
     n = ramp_steps(pool.envs[0], 0.0, 0.0)
@@ -100,9 +100,9 @@ def small_report():
 
 def test_report_has_the_new_scores_with_cis(small_report):
     agents = small_report["agents"]
-    assert set(agents) == {"random", "oracle", "untuned", "paper_rule"}
+    assert set(agents) == {"random", "greedy_oracle", "untuned", "paper_rule"}
     # the hindsight bound is 1: the greedy oracle closes most of the paper-to-top gap
-    assert 0.9 < agents["oracle"]["gain_over_paper_rule"] <= 1.0
+    assert 0.9 < agents["greedy_oracle"]["gain_over_paper_rule"] <= 1.0
     assert agents["paper_rule"]["gain_over_paper_rule"] == pytest.approx(0.0)
     bound = small_report["bound"]
     assert bound["lower"] <= bound["upper"] and bound["relative_gap_worst_episode"] <= 1e-3
@@ -125,7 +125,7 @@ def test_markdown_table_shows_the_new_columns(small_report):
     for column in ("mean cost", "steady-state regret", "gain over paper's rule",
                    "normalised score"):
         assert column in header
-    n = small_report["agents"]["oracle"]["ramp_steps"]
+    n = small_report["agents"]["greedy_oracle"]["ramp_steps"]
     assert f"steps ≥ {n}" in header
     assert len(table.splitlines()[2].split("|")) == len(header.split("|"))
 
@@ -161,5 +161,5 @@ def test_a_return_above_the_bound_is_flagged_never_scored(monkeypatch):
     out = run_benchmark(Benchmark("SlopeTraction-v0", n_episodes=4, n_blocks=2, n_slopes=3,
                                   n_slips=3, settle_steps=10), models={})
     report = out["report"]
-    assert report["agents"]["oracle"]["episodes_above_bound"] == 4
+    assert report["agents"]["greedy_oracle"]["episodes_above_bound"] == 4
     assert "ABOVE THE BOUND" in markdown_table(report)

@@ -187,7 +187,7 @@ def test_evaluate_checks_its_arguments_before_any_work(tmp_path, capsys):
         (["--env", "NoSuchEnv-v0"], "NoSuchEnv"),
     ]:
         start = time.monotonic()
-        assert evaluate.main(["--baselines", "oracle", *argv]) == 2
+        assert evaluate.main(["--baselines", "greedy_oracle", *argv]) == 2
         err = capsys.readouterr().err
         assert "error" in err and message in err and "Traceback" not in err, (argv, err)
         assert time.monotonic() - start < 20

@@ -60,18 +60,18 @@ def test_data_collector_records_infos_on_a_terminating_task():
 
 def test_oracle_dataset_reads_back_with_its_spaces_episodes_and_returns():
     env = gym.make("SlopeTraction-v0")
-    dataset = collect_dataset("SlopeTraction-v0", make_baseline("oracle", env),
+    dataset = collect_dataset("SlopeTraction-v0", make_baseline("greedy_oracle", env),
                               "slope_env/traction/oracle-v0", episodes=3, seed=7, env=env)
     assert dataset.total_episodes == 3 and dataset.total_steps == 600
     dataset = minari.load_dataset("slope_env/traction/oracle-v0")
     assert dataset.observation_space == env.observation_space
     assert dataset.action_space == env.action_space
-    assert dataset.storage.metadata["algorithm_name"] == "oracle"
+    assert dataset.storage.metadata["algorithm_name"] == "greedy_oracle"
     assert dataset.recover_environment(eval_env=True).spec.id == "SlopeTraction-v0"
     # the episodes are the seeded ones: replay episode 1 (seed 8) with a fresh oracle
     episode = list(dataset.iterate_episodes())[1]
     assert set(episode.infos) == ALL_INFO_KEYS
-    oracle = make_baseline("oracle", env)  # a fresh one: baselines keep no state
+    oracle = make_baseline("greedy_oracle", env)  # a fresh one: baselines keep no state
     obs, _ = env.reset(seed=8)
     rewards = []
     for _ in range(200):
@@ -87,12 +87,12 @@ def test_oracle_dataset_reads_back_with_its_spaces_episodes_and_returns():
 
 def test_existing_or_malformed_dataset_ids_are_refused():
     def _oracle():
-        return make_baseline("oracle", gym.make("SlopeTraction-v0"))
+        return make_baseline("greedy_oracle", gym.make("SlopeTraction-v0"))
 
     collect_dataset("SlopeTraction-v0", _oracle(), "slope_env/traction/twice-v0", episodes=1)
     with pytest.raises(DatasetError, match="already exists"):
         collect_dataset("SlopeTraction-v0", _oracle(), "slope_env/traction/twice-v0", episodes=1)
-    for bad in ("oracle", "slope_env/oracle-vx", "bad id-v0!"):
+    for bad in ("greedy_oracle", "slope_env/oracle-vx", "bad id-v0!"):
         with pytest.raises(DatasetError, match="malformed"):
             collect_dataset("SlopeTraction-v0", _oracle(), bad, episodes=1)
     again = collect_dataset("SlopeTraction-v0", _oracle(), "slope_env/traction/twice-v0",

@@ -28,7 +28,7 @@ class OraclePolicy(Policy):
 
     def __init__(self, env: gym.Env):
         super().__init__(action_space=env.action_space)
-        self.oracle = make_baseline("oracle", env)
+        self.oracle = make_baseline("greedy_oracle", env)
 
     def forward(self, batch, state=None, **kwargs):
         return Batch(act=self.oracle.predict(np.asarray(batch.obs))[0], state=state)
@@ -37,7 +37,7 @@ class OraclePolicy(Policy):
 def _oracle_returns(seed: int, episodes: int) -> list[float]:
     """Returns of ``episodes`` consecutive oracle episodes of one single env (reset(seed) first)."""
     env = gym.make("SlopeTraction-v0")
-    oracle = make_baseline("oracle", env)
+    oracle = make_baseline("greedy_oracle", env)
     out = []
     for e in range(episodes):
         obs, _ = env.reset(seed=seed if e == 0 else None)
