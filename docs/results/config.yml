@@ -11,7 +11,7 @@ env_kwargs:
   slip_range:
   - 0.035
   - 0.55
-hyperparams_file: /work/main/agents/hyperparams/ppo.yml
+hyperparams_file: /work/main/agents/config/zoo/ppo.yml
 hyperparams:
   SlopeTraction-v0:
     n_envs: 64

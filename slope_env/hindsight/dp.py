@@ -208,11 +208,6 @@ def _lagrangian_bound(td: np.ndarray, slack: np.ndarray) -> np.ndarray:
     return best
 
 
-def _cell_corners(x: np.ndarray) -> np.ndarray:
-    """(n, n_e, n_H) node values -> (n, n_e - 1, n_H - 1, 4) corner values per cell."""
-    return np.stack([x[:, :-1, :-1], x[:, 1:, :-1], x[:, :-1, 1:], x[:, 1:, 1:]], axis=-1)
-
-
 def _nearest_to_box(setup: Any, lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
     """Each cell's point nearest the safety box (the smallest penalty any point pays)."""
     out = []
