@@ -93,14 +93,24 @@ def _window_max(q: np.ndarray, reach: tuple[int, int]) -> np.ndarray:
     return maximum_filter1d(m, 2 * reach[1] + 1, axis=2, mode="constant", cval=-np.inf)
 
 
-def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
-    """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0]."""
-    out = cont.copy()
-    mask = spend > 0
-    if mask.any():
-        out[mask, :-1] = cont[mask, 1:]
-        out[mask, -1] = -np.inf
+def _shifted(cont: np.ndarray) -> np.ndarray:
+    """cont[..., b + 1] (−inf beyond the budget)."""
+    out = np.empty_like(cont)
+    out[..., :-1] = cont[..., 1:]
+    out[..., -1] = -np.inf
     return out
+
+
+def _with_budget(cont: np.ndarray, spend: np.ndarray, shifted: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0];
+    ``shifted``: :func:`_shifted` of ``cont`` if already made."""
+    if not spend.any():
+        return cont
+    shifted = _shifted(cont) if shifted is None else shifted
+    if spend.all():
+        return shifted
+    return np.where(spend[..., None] > 0, shifted, cont)
 
 
 #: Within these of the rules' thresholds (``feasible`` 0.5, W_f and W_r 0 N) a value may
@@ -345,26 +355,30 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         else:
             r_run, _, cost_run = _rules(setup, run.reshape(-1, 4), slope, slip, ce_all, ch_all)
         r_run = r_run.reshape(shape) + margin(s)
+        shifted = _shifted(cont) if budget is not None else None
         if budget is None:
             q = np.where(may_run, r_run, neg)[..., None] + cont
         else:
             spend_run = (cost_run.reshape(shape) > 0).astype(np.int8)
-            q = np.where(may_run[..., None], r_run[..., None] + _with_budget(cont, spend_run),
-                         neg)
+            q = np.where(may_run[..., None],
+                         r_run[..., None] + _with_budget(cont, spend_run, shifted), neg)
             if f is not None:  # a violating point: max T_D, one cost step
                 viol = run.copy()
                 viol[..., 0], viol[..., 1] = td_max, np.minimum(wf_min, threshold - 1.0)
                 r_v, _, _ = _rules(setup, viol.reshape(-1, 4), slope, slip, ce_all, ch_all)
                 r_v = r_v.reshape(shape) + margin(s)
                 may_violate = may_run & (wf_min < threshold)
-                q = np.maximum(q, np.where(may_violate[..., None],
-                                           r_v[..., None] + _with_budget(cont, np.ones(
-                                               shape, dtype=np.int8)), neg))
+                q = np.maximum(q, np.where(may_violate[..., None], r_v[..., None] + shifted,
+                                           neg))
         # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
         # episode ends (or, where the task says so, goes on)
-        after = cont if not setup.terminate_on_infeasible else np.zeros(shape + (nb,))
-        stop = (after if budget is None else _with_budget(after, np.ones(shape, np.int8))
-                ) + ir + ROUNDING_MARGIN
+        if not setup.terminate_on_infeasible:
+            after = cont if budget is None else shifted
+        else:
+            after = np.zeros(shape + (nb,))
+            if budget is not None:
+                after = _shifted(after)
+        stop = after + ir + ROUNDING_MARGIN
         q = np.maximum(q, np.where(may_stop[..., None], stop, neg))
         cont = _window_max(q, lattice.cell_reach)
     # the first action: every cell some point of which lies within one action of the start
