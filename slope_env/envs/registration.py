@@ -64,8 +64,11 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionWide-v0": 2.90,
     "SlopeTractionRandomSoil-v0": 4.18,
     "SlopeTractionStable-v0": 6.78,
-    "SlopeTractionWide-v1": 2.90,
-    "SlopeTractionStable-v1": 6.78,
+    # v1: 0.99 of the way from the untuned vehicle to the hindsight bound (the best return any
+    # controller can reach, slope_env.hindsight; suite totals 303.215 and 712.955, measured
+    # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
+    "SlopeTractionWide-v1": 2.92,
+    "SlopeTractionStable-v1": 6.98,
 }
 
 
