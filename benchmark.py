@@ -19,6 +19,7 @@ import sys
 import time
 from pathlib import Path
 
+from agents.runs.files import ModelLoadError
 from agents.sweep.leaderboard import write_results
 from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms, registered_tasks
 from agents.sweep.ray_tune import run_sweep
@@ -73,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
                               overwrite=args.overwrite)
-        except ValueError as exc:
+        except (ValueError, ModelLoadError) as exc:
             print(f"benchmark.py: error: {exc}", file=sys.stderr)
             return 2
     written = write_results(matrix, out)

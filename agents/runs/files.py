@@ -19,6 +19,7 @@ A run lives in ``<output_dir>/<algo>/<env_id>/seed_<seed>/`` (:func:`run_folder`
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,41 @@ TENSORBOARD_DIR = "tb"
 
 class ModelLoadError(RuntimeError):
     """A model, checkpoint or run file is missing, damaged, foreign, unsafe or does not fit."""
+
+
+def symlink_error(path: Path) -> ModelLoadError:
+    """The one-line refusal of a symbolic link inside a folder the project writes."""
+    return ModelLoadError(f"{path} is a symbolic link: a run or sweep folder must hold only "
+                          "regular files and folders (remove the link, or copy its target "
+                          "in its place)")
+
+
+def check_no_symlinks(folder: Path, base: Path | None = None,
+                      skip: tuple[str, ...] = ()) -> None:
+    """Refuse a symbolic link anywhere inside ``folder`` (every entry, ``lstat``'d, never
+    followed), and in the components of ``folder`` below ``base`` (the folder the caller
+    named, which itself may be a link: that is the caller's choice).
+
+    A received run or sweep folder is data: a link in it (``.lock``, ``checkpoints/``,
+    ``trials/<key>.attempts``) would make a write, a truncation or a prune land in another
+    folder. ``skip`` names top-level entries whose insides are not walked (another tool's
+    records, such as Ray Tune's); the entries themselves are still checked.
+    """
+    folder = Path(folder)
+    if base is not None:
+        current = Path(base)
+        for part in folder.relative_to(base).parts:
+            current = current / part
+            if current.is_symlink():
+                raise symlink_error(current)
+    if not folder.is_dir():
+        return
+    for root, dirs, files in os.walk(folder):  # never follows links (followlinks=False)
+        for name in dirs + files:
+            if (Path(root) / name).is_symlink():
+                raise symlink_error(Path(root) / name)
+        if Path(root) == folder:
+            dirs[:] = [d for d in dirs if d not in skip]
 
 
 def run_folder(output_dir: Path, algo: str, env_id: str, seed: int) -> Path:

@@ -9,7 +9,17 @@ import os
 import socket
 from pathlib import Path
 
-from agents.runs.files import LOCK_FILE
+from agents.runs.files import LOCK_FILE, symlink_error
+
+
+def _open_no_follow(path: Path, flags: int) -> int:
+    """``os.open`` that refuses a link at ``path`` (the lock file is truncated once held)."""
+    try:
+        return os.open(path, flags | os.O_NOFOLLOW, 0o644)
+    except OSError as exc:
+        if path.is_symlink():
+            raise symlink_error(path) from None
+        raise exc
 
 
 class RunLockedError(RuntimeError):
@@ -40,9 +50,11 @@ class RunLock:
     def check_free(cls, run_dir: Path) -> None:
         """Refuse at once if a live process holds the lock (reads only; creates nothing)."""
         path = Path(run_dir) / LOCK_FILE
+        if path.is_symlink():
+            raise symlink_error(path)
         if not path.is_file():
             return
-        fd = os.open(path, os.O_RDONLY)
+        fd = _open_no_follow(path, os.O_RDONLY)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -57,7 +69,7 @@ class RunLock:
 
     def acquire(self) -> RunLock:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = _open_no_follow(self.path, os.O_RDWR | os.O_CREAT)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

@@ -14,12 +14,14 @@ and the folder's other files (:func:`check_matrix` records the matrix it holds):
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from agents.runs.files import check_no_symlinks, symlink_error
 from agents.sweep.matrix import Matrix
 from slope_env.atomic import atomic_write_text
 
@@ -50,6 +52,21 @@ def pending_trials(matrix: Matrix, out: Path) -> list[dict[str, Any]]:
     return [t for t in matrix.trials() if read_ledger(out, t["key"]) is None]
 
 
+def append_attempt(out: Path, key: str, line: str) -> None:
+    """Append ``line`` to ``trials/<key>.attempts`` (one line per start), never through a
+    symbolic link."""
+    path = ledger_path(out, key).with_suffix(".attempts")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    except OSError:
+        if path.is_symlink():
+            raise symlink_error(path) from None
+        raise
+    with os.fdopen(fd, "a") as fh:
+        fh.write(line)
+
+
 def write_json(path: Path, data: Any) -> None:
     """``data`` as JSON (numpy arrays and scalars as lists and numbers), atomically."""
     atomic_write_text(path, json.dumps(data, indent=1, default=json_default))
@@ -67,8 +84,10 @@ def json_default(obj: Any) -> Any:
 
 
 def check_matrix(matrix: Matrix, out: Path, overwrite: bool = False) -> None:
-    """Record the matrix in ``out``; refuse to resume a sweep of a different matrix."""
+    """Record the matrix in ``out``; refuse to resume a sweep of a different matrix, and a
+    folder with a symbolic link inside (Ray Tune's own ``tune/`` is not walked)."""
     out = Path(out)
+    check_no_symlinks(out, skip=(TUNE_DIR,))
     path = out / MATRIX_FILE
     if path.is_file() and not overwrite:
         saved = json.loads(path.read_text())

@@ -26,10 +26,18 @@ from agents.evaluation.report import load_models
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import evaluate_on_suite, suite_seeds
 from agents.runs.files import EVALUATIONS_FILE, MODEL_FILE, latest_path
-from agents.sweep.ledger import RUNS_DIR, json_default, ledger_path, read_ledger, write_json
+from agents.sweep.ledger import (
+    RUNS_DIR,
+    append_attempt,
+    json_default,
+    ledger_path,
+    read_ledger,
+    write_json,
+)
 from agents.sweep.matrix import BASELINE_NAMES, Matrix, is_slope_task
 from agents.training.train_config import TrainConfig
 from agents.training.trainer import train
+from slope_env.atomic import atomic_write_text
 
 
 def _suite_record(res) -> dict[str, Any]:
@@ -55,8 +63,7 @@ def _hyperparams_file(algo: Algorithm, task: str, timesteps: int, n_envs: int | 
     if n_envs is not None:
         entry["n_envs"] = int(n_envs)
     path = folder / f"{algo.name}.yml"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump({task: entry}, sort_keys=False))
+    atomic_write_text(path, yaml.safe_dump({task: entry}, sort_keys=False))
     return path
 
 
@@ -102,10 +109,8 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
     done = read_ledger(out, trial["key"])
     if done is not None:
         return done
-    attempts = ledger_path(out, trial["key"]).with_suffix(".attempts")
-    attempts.parent.mkdir(parents=True, exist_ok=True)
-    with attempts.open("a") as fh:  # one line per start: how often a trial ran
-        fh.write(f"{time.time():.3f} pid {os.getpid()}\n")
+    # one line per start: how often a trial ran
+    append_attempt(out, trial["key"], f"{time.time():.3f} pid {os.getpid()}\n")
     start = time.perf_counter()
     task = trial["task"]
     seeds = suite_seeds(matrix.n_episodes)

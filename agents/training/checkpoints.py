@@ -22,6 +22,7 @@ from agents.runs.files import (
     latest_path,
     state_path_for,
     stats_path_for,
+    symlink_error,
 )
 from agents.runs.normalization import save_normalization
 from slope_env.atomic import atomic_write, atomic_write_text
@@ -49,6 +50,8 @@ class ResumableCheckpointCallback(BaseCallback):
 
     def save(self, model: Any = None) -> None:
         model = model if model is not None else self.model
+        if self.dir.is_symlink():  # saving and pruning would write and delete elsewhere
+            raise symlink_error(self.dir)
         steps = int(model.num_timesteps)
         model_path = checkpoint_path(self.run_dir, steps)
         atomic_write(model_path, model.save)

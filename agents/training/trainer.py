@@ -47,6 +47,7 @@ from agents.runs.files import (
     STATS_FILE,
     TENSORBOARD_DIR,
     ModelLoadError,
+    check_no_symlinks,
     clear_run,
     extra_state_path_for,
     has_run,
@@ -150,6 +151,8 @@ def _is_finished(point: ResumePoint, run_dir: Path) -> bool:
 def plan(cfg: TrainConfig, run_dir: Path, locked: bool = False) -> Plan:
     """Decide between fresh start, resume and refusal, reading only; return the
     :class:`Plan`, all validated."""
+    # a link in a received folder would make a write, truncation or prune land elsewhere
+    check_no_symlinks(run_dir, base=cfg.output_dir)
     if not locked:  # (a probe of our own lock would see it as taken)
         RunLock.check_free(run_dir)
     if cfg.resume:
