@@ -37,6 +37,50 @@ from agents.runs.files import CONFIG_FILE, MODEL_FILE, STATS_FILE, ModelLoadErro
 from agents.runs.normalization import load_normalization
 from agents.runs.run_config import RunConfig, find_run_config, read_run_config
 
+# ------------------------------------------------------------------ archive limits
+MAX_DATA_BYTES = 16 * 2**20
+"""The largest ``data`` entry (JSON) an SB3 zip may inflate to: 16 MiB (a model's is KBs)."""
+MAX_MEMBER_BYTES = 2**30
+"""The largest any other member of a model zip or state npz may inflate to: 1 GiB."""
+MAX_ARCHIVE_BYTES = 2 * 2**30
+"""The most all members of one archive may inflate to together: 2 GiB."""
+MAX_RATIO = 1000
+"""The most a member above :data:`SMALL_MEMBER_BYTES` may inflate per stored byte."""
+SMALL_MEMBER_BYTES = 16 * 2**20
+MAX_MEMBERS = 4096
+
+
+def check_archive_sizes(path: Path, archive: zipfile.ZipFile,
+                        limits: dict[str, int] | None = None) -> None:
+    """Refuse a zip bomb from its directory alone, before any member is inflated.
+
+    Each member's declared size (``ZipInfo.file_size``) must be within ``limits[name]``
+    (else :data:`MAX_MEMBER_BYTES`), all of them within :data:`MAX_ARCHIVE_BYTES`, and a
+    member above :data:`SMALL_MEMBER_BYTES` may not inflate more than :data:`MAX_RATIO`
+    times. ``zipfile`` stops a member's output at its declared size (a larger one then
+    fails its CRC check), so these bound what reading the archive can cost.
+    """
+    infos = archive.infolist()
+    if len(infos) > MAX_MEMBERS:
+        raise ModelLoadError(f"{path} has {len(infos)} members, above the limit of "
+                             f"{MAX_MEMBERS}; not read")
+    total = 0
+    for info in infos:
+        limit = (limits or {}).get(info.filename, MAX_MEMBER_BYTES)
+        size = info.file_size
+        if size > limit:
+            raise ModelLoadError(f"{path}: member {info.filename!r} inflates to {size} bytes, "
+                                 f"above the limit of {limit} (a zip bomb?); not read")
+        if size > SMALL_MEMBER_BYTES and size > MAX_RATIO * max(info.compress_size, 1):
+            raise ModelLoadError(f"{path}: member {info.filename!r} inflates "
+                                 f"{size / max(info.compress_size, 1):.0f}-fold to {size} "
+                                 f"bytes, above the limit of {MAX_RATIO}-fold (a zip bomb?); "
+                                 "not read")
+        total += size
+    if total > MAX_ARCHIVE_BYTES:
+        raise ModelLoadError(f"{path}: its members inflate to {total} bytes together, above "
+                             f"the limit of {MAX_ARCHIVE_BYTES} (a zip bomb?); not read")
+
 
 # ------------------------------------------------------------------ the model file
 def model_path(path: str | Path) -> Path:
@@ -68,6 +112,8 @@ def read_model_data(path: Path) -> dict[str, Any]:
         )
     try:
         with zipfile.ZipFile(path) as archive:
+            # sizes first: SB3's own loader reads policy.pth & co. into memory whole
+            check_archive_sizes(path, archive, {"data": MAX_DATA_BYTES})
             names = set(archive.namelist())
             bad = archive.testzip()
             data = archive.read("data") if "data" in names else None
@@ -83,7 +129,7 @@ def read_model_data(path: Path) -> dict[str, Any]:
         )
     try:
         meta = json.loads(data)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         raise ModelLoadError(f"{path}: its 'data' entry is not SB3 JSON: {exc}") from exc
     if not isinstance(meta, dict) or "policy_class" not in meta:
         raise ModelLoadError(f"{path}: its 'data' entry has no policy_class (not an SB3 model)")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import random
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -24,6 +25,7 @@ from agents.runs.files import (
     stats_path_for,
     symlink_error,
 )
+from agents.runs.loading import check_archive_sizes
 from agents.runs.normalization import save_normalization
 from slope_env.atomic import atomic_write, atomic_write_text
 
@@ -328,6 +330,15 @@ def save_train_state(model: Any, path: Path) -> Path:
     return atomic_write(path, write)
 
 
+def _check_state_archive(path: Path) -> None:
+    """The npz's member sizes within the model-zip limits, before numpy inflates any."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            check_archive_sizes(path, archive)
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise ModelLoadError(f"{path} is damaged or not a training-state file: {exc}") from exc
+
+
 def read_train_state(path: Path) -> dict[str, Any]:
     """Read and check a ``ckpt_N_state.npz`` (``allow_pickle=False``)."""
     if not path.is_file():
@@ -335,6 +346,7 @@ def read_train_state(path: Path) -> dict[str, Any]:
             f"{path} is missing: the checkpoint is incomplete (it keeps no rollout state); "
             "start over with --overwrite"
         )
+    _check_state_archive(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
