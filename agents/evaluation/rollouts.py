@@ -1,5 +1,6 @@
 """Rollouts: any controller (an :class:`Agent`) run on seeded episodes of single envs
-stepped in lock-step (:class:`EnvPool`), each recorded as an :class:`Episode`."""
+stepped in lock-step (:class:`EnvPool`), each recorded as an :class:`Episode`; or, for the
+returns and costs alone, in one native vector env (:class:`VectorPool`)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-from agents.environments import make_env
+from agents.environments import is_slope_env, make_env, register_envs
 
 #: per-step ``info`` entries recorded by :func:`run_episodes` (those the env provides)
 INFO_KEYS = (
@@ -151,6 +152,75 @@ class EnvPool:
             )
             for k in range(n)
         ]
+
+
+class VectorPool:
+    """Seeded episodes of a ``slope_env`` id in its native vector env, one copy per episode:
+    one batched ``predict`` and one batched numpy step per control period, and only each
+    episode's return and cost kept (no per-step ``info`` dicts, no :class:`Episode`).
+
+    Copy k reset with seed s draws what a single env reset with s draws, so the episodes
+    are :class:`EnvPool`'s; the vector env interpolates the table in float32, so returns
+    agree with :class:`EnvPool`'s to ~1e-6 per 200-step episode (docs/benchmark.md). An
+    agent that reads each row's env (``bind_envs``, the greedy oracle) needs
+    :class:`EnvPool`.
+    """
+
+    def __init__(self, env_id: str, size: int, env_kwargs: dict[str, Any] | None = None):
+        from gymnasium.vector import AutoresetMode
+
+        if not is_slope_env(env_id):
+            raise TypeError(f"{env_id} has no native vector env; use EnvPool")
+        register_envs()
+        self.env_id = env_id
+        self.env_kwargs = dict(env_kwargs or {})
+        self.venv = gym.make_vec(env_id, num_envs=int(size),
+                                 vectorization_mode="vector_entry_point",
+                                 autoreset_mode=AutoresetMode.DISABLED, **self.env_kwargs)
+
+    @property
+    def size(self) -> int:
+        return int(self.venv.num_envs)
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def run(self, agent: Agent, seeds: Sequence[int], deterministic: bool = True
+            ) -> tuple[np.ndarray, np.ndarray]:
+        """Σ reward and Σ ``info["cost"]`` (NaN where the env reports none) of one episode
+        per seed, ``size`` episodes at a time."""
+        seeds = [int(s) for s in seeds]
+        returns, costs = np.zeros(len(seeds)), np.zeros(len(seeds))
+        for start in range(0, len(seeds), self.size):
+            chunk = seeds[start:start + self.size]
+            r, c = self._run_chunk(agent, chunk, deterministic)
+            returns[start:start + len(chunk)] = r
+            costs[start:start + len(chunk)] = c
+        return returns, costs
+
+    def _run_chunk(self, agent: Agent, seeds: list[int], deterministic: bool
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        n = len(seeds)
+        # a short last chunk: the spare copies replay the chunk's first seed, unscored
+        obs, _ = self.venv.reset(seed=seeds + [seeds[0]] * (self.size - n))
+        done = np.zeros(self.size, dtype=bool)
+        returns, costs = np.zeros(self.size), np.zeros(self.size)
+        has_cost = False
+        state: Any = None
+        episode_starts = np.ones(self.size, dtype=bool)
+        while not done[:n].all():
+            actions, state = agent.predict(obs, state=state, episode_start=episode_starts,
+                                           deterministic=deterministic)
+            episode_starts = np.zeros(self.size, dtype=bool)
+            actions = np.asarray(actions, dtype=np.float32).reshape(self.size, -1)
+            obs, reward, terminated, truncated, info = self.venv.step(actions)
+            live = ~done
+            returns[live] += np.asarray(reward, dtype=np.float64)[live]
+            if "cost" in info:
+                has_cost = True
+                costs[live] += np.asarray(info["cost"], dtype=np.float64)[live]
+            done |= np.asarray(terminated) | np.asarray(truncated)
+        return returns[:n], (costs[:n] if has_cost else np.full(n, np.nan))
 
 
 def _store_state(state: tuple[np.ndarray, ...] | None, new_state: Any, rows: np.ndarray,

@@ -1,6 +1,8 @@
 """The benchmark suite: any controller on the seeded episodes of a task
 (:func:`evaluate_on_suite`, :class:`SuiteResult`), the steady-state regret after the ramp
-(:func:`ramp_steps`, :func:`steady_state_regret`) and the block scores of the aggregates.
+(:func:`ramp_steps`, :func:`steady_state_regret`), the block scores of the aggregates, and
+the suite's scores alone in one vectorised pass (:class:`VectorSuite`, what training
+scores at each env-step budget).
 
 The normalised score is computed from suite totals,
 ``(ΣR_agent − ΣR_untuned) / (ΣR_oracle − ΣR_untuned)``, so an episode where all agents tie
@@ -16,9 +18,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.environments import SUITE_SEED_BASE
-from agents.evaluation.rollouts import Agent, EnvPool, Episode, reset_agent
-from agents.evaluation.statistics import bootstrap_ci, normalized_score
+from agents.controllers.baselines import make_baseline
+from agents.environments import SUITE_SEED_BASE, is_slope_env, make_env
+from agents.evaluation.rollouts import Agent, EnvPool, Episode, VectorPool, reset_agent
+from agents.evaluation.statistics import bootstrap_ci, gain_over_paper_rule, normalized_score
 
 
 # ---------------------------------------------------------------------------- the suite
@@ -144,6 +147,96 @@ def bound_result(bounds: list[Any]) -> SuiteResult:
                        lengths=np.array([len(b.actions) for b in bounds]),
                        violation_steps=nan, terminated=np.zeros(n, dtype=bool),
                        termination_reasons=[None] * n)
+
+
+def bound_returns(env_id: str, seeds: Sequence[int],
+                  env_kwargs: dict[str, Any] | None = None) -> np.ndarray | None:
+    """The hindsight bound's replayed lower value of each suite episode
+    (``slope_env.hindsight.suite_bound``, cached; docs/bound.md), or None for an env the
+    bound does not cover."""
+    from slope_env.hindsight import BoundError, suite_bound
+
+    try:
+        return np.array([b.lower for b in suite_bound(env_id, [int(s) for s in seeds],
+                                                      env_kwargs)])
+    except BoundError:
+        return None
+
+
+class VectorSuite:
+    """The benchmark suite of a task, scored in one vectorised pass per agent.
+
+    The env as registered on seeds ``SUITE_SEED_BASE + k`` (:func:`suite_seeds`), rolled out
+    in the native vector env (:class:`~agents.evaluation.rollouts.VectorPool`; an env
+    without one: :class:`~agents.evaluation.rollouts.EnvPool`). :meth:`score` gives an
+    agent's per-episode returns and costs and, from suite totals, the benchmark's scores:
+    the normalised score ``(ΣR − ΣR_untuned) / (ΣR_top − ΣR_untuned)`` and the gain over the
+    paper's rule ``(ΣR − ΣR_paper) / (ΣR_top − ΣR_paper)``, with the hindsight bound's lower
+    values as the top (the greedy oracle's returns where the bound does not cover the env)
+    and ``paper_rule`` and ``untuned`` rolled out the same way, once. A task that is not a
+    SlopeTraction env has no references: its returns only.
+    """
+
+    def __init__(self, env_id: str, n_episodes: int, env_kwargs: dict[str, Any] | None = None):
+        self.env_id = env_id
+        self.seeds = suite_seeds(int(n_episodes))
+        self.env_kwargs = dict(env_kwargs or {})
+        self.slope = is_slope_env(env_id)
+        self.pool: VectorPool | EnvPool = (VectorPool(env_id, len(self.seeds), self.env_kwargs)
+                                           if self.slope else EnvPool(env_id, len(self.seeds),
+                                                                      self.env_kwargs))
+        self.references: dict[str, np.ndarray] | None = None
+        self.top: str | None = None
+        if self.slope:
+            env = make_env(env_id, self.env_kwargs)
+            try:
+                refs = {name: self.rollout(make_baseline(name, env))[0]
+                        for name in ("paper_rule", "untuned")}
+                top = bound_returns(env_id, self.seeds, self.env_kwargs)
+                self.top = "hindsight_bound"
+                if top is None:  # the oracle reads each episode's env: single envs
+                    self.top = "greedy_oracle"
+                    pool = EnvPool(env_id, min(25, len(self.seeds)), self.env_kwargs)
+                    top = np.array([ep.total_reward for ep in pool.run(
+                        make_baseline("greedy_oracle", pool.envs[0]), self.seeds)])
+                    pool.close()
+            finally:
+                env.close()
+            self.references = {"top": top, **refs}
+
+    def close(self) -> None:
+        self.pool.close()
+
+    def rollout(self, agent: Agent) -> tuple[np.ndarray, np.ndarray]:
+        """Per-episode returns and costs (NaN where the env reports no cost)."""
+        reset_agent(agent, int(self.seeds[0]))
+        if isinstance(self.pool, VectorPool):
+            return self.pool.run(agent, self.seeds)
+        episodes = self.pool.run(agent, self.seeds)
+        return (np.array([ep.total_reward for ep in episodes]),
+                np.array([float(ep.info["cost"].sum()) if "cost" in ep.info else np.nan
+                          for ep in episodes]))
+
+    def reference_totals(self) -> dict[str, float] | None:
+        """Suite totals of the references (``top``, ``paper_rule``, ``untuned``)."""
+        if self.references is None:
+            return None
+        return {k: float(v.sum()) for k, v in self.references.items()}
+
+    def score(self, agent: Agent) -> dict[str, Any]:
+        """``returns``, ``costs`` (lists per episode), ``mean_return`` and, with references,
+        ``normalized_score`` and ``gain_over_paper_rule``."""
+        returns, costs = self.rollout(agent)
+        out: dict[str, Any] = {"mean_return": float(returns.mean())}
+        if self.references is not None:
+            total = float(returns.sum())
+            refs = self.reference_totals()
+            out["normalized_score"] = normalized_score(total, refs["top"], refs["untuned"])
+            out["gain_over_paper_rule"] = gain_over_paper_rule(total, refs["top"],
+                                                               refs["paper_rule"])
+        out["returns"] = returns.tolist()
+        out["costs"] = [None if not np.isfinite(c) else float(c) for c in costs]
+        return out
 
 
 def block_scores(

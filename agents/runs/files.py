@@ -8,6 +8,8 @@ A run lives in ``<output_dir>/<algo>/<env_id>/seed_<seed>/`` (:func:`run_folder`
     model.zip               the final model            (written when training completes)
     vecnormalize.json       its normalisation statistics, plain numbers
     evaluations.json        held-out evaluation history (normalised score vs timesteps)
+    budget_evaluations.json the current policy on the benchmark suite at each env-step budget
+                            (:func:`write_budget_evaluations`; written at each budget)
     learning_curve.png      that history, plotted
     checkpoints/            ckpt_<N>.zip, ckpt_<N>_vecnormalize.json, ckpt_<N>_state.npz,
                             ckpt_<N>_<hook>.json (an algorithm's extra state, e.g.
@@ -24,10 +26,14 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from slope_env.atomic import atomic_write_text
+
 MODEL_FILE = "model.zip"
 STATS_FILE = "vecnormalize.json"
 CONFIG_FILE = "config.yml"
 EVALUATIONS_FILE = "evaluations.json"
+BUDGET_EVALUATIONS_FILE = "budget_evaluations.json"
+BUDGET_FORMAT = "slope_env.budget_evaluations/1"
 LEARNING_CURVE_FILE = "learning_curve.png"
 LOCK_FILE = ".lock"
 CHECKPOINT_DIR = "checkpoints"
@@ -115,7 +121,8 @@ def clear_run(run_dir: Path) -> None:
     """Remove a run's files (``--overwrite``; the caller holds the lock)."""
     for name in (CHECKPOINT_DIR, TENSORBOARD_DIR):
         shutil.rmtree(run_dir / name, ignore_errors=True)
-    for name in (MODEL_FILE, STATS_FILE, EVALUATIONS_FILE, LEARNING_CURVE_FILE, CONFIG_FILE):
+    for name in (MODEL_FILE, STATS_FILE, EVALUATIONS_FILE, BUDGET_EVALUATIONS_FILE,
+                 LEARNING_CURVE_FILE, CONFIG_FILE):
         (run_dir / name).unlink(missing_ok=True)
 
 
@@ -123,3 +130,38 @@ def load_history(run_dir: Path) -> list[dict[str, Any]]:
     """The held-out evaluation history of a run (``evaluations.json``; [] if none)."""
     path = Path(run_dir) / EVALUATIONS_FILE
     return json.loads(path.read_text()) if path.is_file() else []
+
+
+def write_budget_evaluations(run_dir: Path, record: dict[str, Any]) -> Path:
+    """Write ``budget_evaluations.json`` atomically: ``record`` is ``{"env_id", "suite",
+    "references", "evaluations": [...]}`` (:class:`agents.training.callbacks.BudgetEvalCallback`)
+    with the file's format tag added."""
+    data = {"format": BUDGET_FORMAT, **record}
+    return atomic_write_text(Path(run_dir) / BUDGET_EVALUATIONS_FILE,
+                             json.dumps(data, indent=1, allow_nan=True))
+
+
+def read_budget_evaluations(run_dir: Path) -> dict[str, Any] | None:
+    """The run's ``budget_evaluations.json`` (None if it has none); a damaged or foreign one
+    is a :class:`ModelLoadError`."""
+    path = Path(run_dir) / BUDGET_EVALUATIONS_FILE
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ModelLoadError(f"{path} is damaged ({exc})") from exc
+    evaluations = data.get("evaluations") if isinstance(data, dict) else None
+    if (not isinstance(data, dict) or data.get("format") != BUDGET_FORMAT
+            or not isinstance(evaluations, list)
+            or not all(isinstance(e, dict) and _is_count(e.get("budget"))
+                       and _is_count(e.get("timesteps")) and e["timesteps"] >= e["budget"]
+                       for e in evaluations)):
+        raise ModelLoadError(f"{path} is damaged or foreign: expected {{'format': "
+                             f"{BUDGET_FORMAT!r}, 'evaluations': [{{'budget': N, "
+                             "'timesteps': M ≥ N, ...}, ...]}")
+    return data
+
+
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value > 0

@@ -16,8 +16,14 @@ import gymnasium as gym
 
 from agents.config.algorithms import ALGORITHMS
 from agents.environments import is_slope_env, register_envs
+from agents.training.callbacks import check_budgets
 
 BASELINE_NAMES = ("greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random")
+#: The env-step budgets at which every learner of the default matrix is scored on the suite
+#: during training (those within its own budget): algorithms compared at equal sample counts.
+BUDGET_STEPS = (10_000, 30_000, 100_000, 300_000, 1_000_000)
+#: ``--quick``'s (its budgets are 4 096–16 384 steps)
+QUICK_BUDGET_STEPS = (1_000, 3_000, 10_000)
 
 
 def matrix_algorithms() -> list[str]:
@@ -73,6 +79,8 @@ class Matrix:
     checkpoint_freq: int = 50_000
     n_eval_episodes: int = 16  # held-out episodes per evaluation during training
     quick: bool = False
+    #: env-step budgets at which each learner is scored on the suite during training
+    budgets: list[int] = field(default_factory=lambda: list(BUDGET_STEPS))
 
     def __post_init__(self) -> None:
         known = matrix_algorithms()
@@ -95,6 +103,11 @@ class Matrix:
         missing = [a for a in self.algorithms if a not in self.timesteps]
         if missing:
             raise ValueError(f"no timesteps for {missing}")
+        self.budgets = check_budgets(self.budgets)
+
+    def budgets_of(self, algo: str) -> list[int]:
+        """The budgets ``algo`` reaches: those within its timesteps."""
+        return [b for b in self.budgets if b <= self.timesteps[algo]]
 
     @classmethod
     def build(cls, algorithms: list[str] | None = None, tasks: list[str] | None = None,
@@ -113,7 +126,8 @@ class Matrix:
         if quick:
             return cls(algorithms, list(tasks or current_tasks()), list(seeds or [0, 1]),
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
-                       checkpoint_freq=8_192, n_eval_episodes=4, quick=True)
+                       checkpoint_freq=8_192, n_eval_episodes=4, quick=True,
+                       budgets=list(QUICK_BUDGET_STEPS))
         return cls(algorithms, list(tasks or current_tasks()), list(seeds or range(5)),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
                    checkpoint_freq=100_000)

@@ -25,7 +25,13 @@ from agents.environments import DEFAULT_ENV_ID
 from agents.evaluation.report import load_models
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import evaluate_on_suite, suite_seeds
-from agents.runs.files import EVALUATIONS_FILE, MODEL_FILE, latest_path
+from agents.runs.files import (
+    EVALUATIONS_FILE,
+    MODEL_FILE,
+    ModelLoadError,
+    latest_path,
+    read_budget_evaluations,
+)
 from agents.sweep.ledger import (
     RUNS_DIR,
     append_attempt,
@@ -76,6 +82,7 @@ def train_config(matrix: Matrix, trial: dict[str, Any], out: Path, **extra: Any)
         output_dir=Path(out) / RUNS_DIR, progress_bar=False, tensorboard=False,
         eval_freq=int(matrix.eval_freq), checkpoint_freq=int(matrix.checkpoint_freq),
         n_eval_episodes=int(matrix.n_eval_episodes),
+        budgets=matrix.budgets_of(algo.name), budget_episodes=int(matrix.n_episodes),
         hyperparams_file=_hyperparams_file(algo, trial["task"], matrix.timesteps[algo.name],
                                            matrix.n_envs.get(algo.name),
                                            Path(out) / "hyperparams" / trial["task"]),
@@ -101,6 +108,29 @@ def _trained_steps(run_dir: Path, default: int) -> int:
         return int(json.loads(path.read_text())[-1]["timesteps"])
     except (OSError, ValueError, KeyError, IndexError, TypeError):
         return int(default)
+
+
+def _budget_record(run_dir: Path) -> dict[str, Any] | None:
+    """The run's evaluations at the equal env-step budgets (``budget_evaluations.json``):
+    per budget the step count it was evaluated at, the per-episode returns and costs and
+    the suite-total scores; None if the run has none (or a damaged file)."""
+    try:
+        data = read_budget_evaluations(run_dir)
+    except ModelLoadError:
+        return None
+    if data is None:
+        return None
+    keep = ("budget", "timesteps", "returns", "costs", "normalized_score",
+            "gain_over_paper_rule", "eval_wall_time_s")
+    return {"suite": data.get("suite"), "setup_wall_time_s": data.get("setup_wall_time_s"),
+            "evaluations": [{k: e[k] for k in keep if k in e} for e in data["evaluations"]]}
+
+
+def budget_gains(record: dict[str, Any]) -> dict[str, float]:
+    """``{"gain_at_<budget>": gain over the paper's rule}`` of a learner trial's record."""
+    budgets = record.get("budgets") or {}
+    return {f"gain_at_{e['budget']}": float(e["gain_over_paper_rule"])
+            for e in budgets.get("evaluations", []) if e.get("gain_over_paper_rule") is not None}
 
 
 def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any]:
@@ -135,6 +165,7 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
         record["train_wall_time_s"] = time.perf_counter() - start
         record["timesteps"] = _trained_steps(run_dir, matrix.timesteps[trial["algo"]])
         record["run_dir"] = str(run_dir)
+        record["budgets"] = _budget_record(run_dir)
         t_eval = time.perf_counter()
         models = load_models([Path(run_dir) / MODEL_FILE], task, {})
         agent = next(iter(models.values()))
@@ -150,9 +181,10 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
 
 
 def tune_trainable(config: dict[str, Any]) -> dict[str, Any]:
-    """The Ray Tune trainable: one trial; its result is a few headline numbers."""
+    """The Ray Tune trainable: one trial; its result is a few headline numbers (with the gain
+    over the paper's rule at each equal budget, ``gain_at_<steps>``)."""
     matrix = Matrix(**config["matrix"])
     record = run_trial(config["trial"], matrix, Path(config["out"]))
     returns = [float(np.mean(a["returns"])) for a in record["agents"].values()]
     return {"key": record["key"], "mean_return": float(np.mean(returns)) if returns else 0.0,
-            "trial_wall_time_s": float(record["wall_time_s"])}
+            "trial_wall_time_s": float(record["wall_time_s"]), **budget_gains(record)}

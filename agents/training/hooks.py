@@ -11,19 +11,25 @@ algorithm, for
   extra state saved as JSON beside each checkpoint (``ckpt_N_<state_name>.json``) and
   restored on resume;
 * :meth:`~TrainingHooks.record` - entries added to the run's ``config.yml``;
-* :meth:`~TrainingHooks.evaluation_entries` - entries added to each held-out evaluation.
+* :meth:`~TrainingHooks.evaluation_entries` - entries added to each held-out evaluation;
+* :meth:`~TrainingHooks.budget_callback` - the benchmark suite at each env-step budget
+  (:class:`~agents.training.callbacks.BudgetEvalCallback`, the same for every algorithm;
+  its entries get :meth:`~TrainingHooks.evaluation_entries` too).
 
 The base class adds nothing: plain SB3 training.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
 from agents.config.hyperparams import Hyperparams
+from agents.training.callbacks import BudgetEvalCallback
 
 
 class TrainingHooks:
@@ -71,3 +77,14 @@ class TrainingHooks:
     def evaluation_entries(self) -> dict[str, Any]:
         """Entries added to each held-out evaluation (``evaluations.json``)."""
         return {}
+
+    def budget_callback(self, run_dir: Path, algo: str, budgets: Sequence[int],
+                        n_episodes: int, evaluations: list[dict[str, Any]] | None = None
+                        ) -> BudgetEvalCallback | None:
+        """The run's evaluations on the benchmark suite at ``budgets`` (those within the
+        run's ``n_timesteps``), ``evaluations`` those a resumed run keeps; None: no budget."""
+        within = [b for b in budgets if b <= self.hyperparams.n_timesteps]
+        if not within:
+            return None
+        return BudgetEvalCallback(run_dir, self.env_id, within, n_episodes, algo=algo,
+                                  evaluations=evaluations, extras=self.evaluation_entries)

@@ -52,6 +52,13 @@ class TrainConfig:
         "--eval-freq", "env steps between held-out evaluations"))
     n_eval_episodes: int = field(default=16, metadata=_flag(
         "--eval-episodes", "held-out episodes per evaluation (seeds 500 000 + k)"))
+    budgets: list[int] | None = field(default=None, metadata=_flag(
+        "--budgets", "env-step budgets at which the current policy is scored on the benchmark\n"
+        "suite (budget_evaluations.json; those above --timesteps are skipped); default none",
+        nargs="+", type=int, metavar="STEPS"))
+    budget_episodes: int = field(default=100, metadata=_flag(
+        "--budget-episodes",
+        "benchmark-suite episodes per budget evaluation (seeds 1 000 000 + k)"))
     checkpoint_freq: int = field(default=50_000, metadata=_flag(
         "--checkpoint-freq", "env steps between checkpoints"))
     keep_checkpoints: int = field(default=2, metadata=_flag(

@@ -51,6 +51,7 @@ from agents.runs.files import (
     clear_run,
     extra_state_path_for,
     has_run,
+    read_budget_evaluations,
     state_path_for,
     stats_path_for,
 )
@@ -58,7 +59,7 @@ from agents.runs.loading import check_model_file, load_model
 from agents.runs.lock import RunLock
 from agents.runs.normalization import NormalizationStats, load_normalization, save_normalization
 from agents.runs.run_config import RunConfig, read_run_config
-from agents.training.callbacks import HeldOutEvalCallback, RunProgressBar
+from agents.training.callbacks import HeldOutEvalCallback, RunProgressBar, check_budgets
 from agents.training.checkpoints import (
     ResumableCheckpointCallback,
     latest_checkpoint,
@@ -91,6 +92,8 @@ class ResumePoint:
     stats: NormalizationStats | None
     state: dict[str, Any]
     extra_state: dict[str, Any] | None = None  # the hooks' (TrainingHooks.state_name) JSON
+    #: budget_evaluations.json's entries up to the checkpoint (the later ones are redone)
+    budget_evaluations: list[dict[str, Any]] | None = None
 
 
 @dataclass(frozen=True)
@@ -138,9 +141,12 @@ def _resume_point(cfg: TrainConfig, run_dir: Path) -> ResumePoint:
     train_state = read_train_state(state_path_for(model_path))
     name = algorithm(config.algo).load_hooks().state_name
     extra = None if name is None else read_extra_state(extra_state_path_for(model_path, name))
+    budget_record = read_budget_evaluations(run_dir)
+    budget = None if budget_record is None else [
+        e for e in budget_record["evaluations"] if e["timesteps"] <= int(state["timesteps"])]
     return ResumePoint(config=config, timesteps=int(state["timesteps"]), model_path=model_path,
                        evaluations=state["evaluations"], stats=stats, state=train_state,
-                       extra_state=extra)
+                       extra_state=extra, budget_evaluations=budget)
 
 
 def _is_finished(point: ResumePoint, run_dir: Path) -> bool:
@@ -153,6 +159,10 @@ def plan(cfg: TrainConfig, run_dir: Path, locked: bool = False) -> Plan:
     :class:`Plan`, all validated."""
     # a link in a received folder would make a write, truncation or prune land elsewhere
     check_no_symlinks(run_dir, base=cfg.output_dir)
+    check_budgets(cfg.budgets or [])
+    if isinstance(cfg.budget_episodes, bool) or not isinstance(cfg.budget_episodes, int) or (
+            cfg.budget_episodes < 1):
+        raise ValueError(f"budget_episodes={cfg.budget_episodes!r}: needs an int >= 1")
     if not locked:  # (a probe of our own lock would see it as taken)
         RunLock.check_free(run_dir)
     if cfg.resume:
@@ -285,6 +295,10 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
                                                cfg.keep_checkpoints, evaluator, last_saved,
                                                hooks=hooks)
     cbs: list[BaseCallback] = [evaluator, checkpointer, *hooks.callbacks(venv)]
+    budgets = hooks.budget_callback(run_dir, cfg.algo, cfg.budgets or [], cfg.budget_episodes,
+                                    None if point is None else point.budget_evaluations)
+    if budgets is not None:
+        cbs.append(budgets)
     if cfg.progress_bar:
         cbs.append(RunProgressBar(evaluator, label))
     cbs.extend(callbacks or [])
@@ -307,6 +321,8 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
     finally:
         venv.close()
         evaluator.pool.close()
+        if budgets is not None:
+            budgets.close()
     return run_dir
 
 
