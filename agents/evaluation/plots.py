@@ -209,3 +209,34 @@ def plot_poi(poi: dict[str, dict[str, Any]], path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_sample_efficiency(tables: dict[str, dict[str, Any]], path: Path) -> Path:
+    """rliable's sample-efficiency curves, one panel per task: each learner's IQM gain over
+    the paper's rule (runs × suite blocks) against env steps (log scale), with its 95 %
+    stratified-bootstrap band; the baselines' gains (no training) as dashed lines."""
+    import seaborn as sns
+    from rliable import plot_utils
+
+    names = list(dict.fromkeys(n for t in tables.values() for n in t["rows"]))
+    colors = dict(zip(names, sns.color_palette("colorblind", n_colors=len(names)), strict=True))
+    n = len(tables)
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.4), squeeze=False, constrained_layout=True)
+    for ax, (task, table) in zip(axes[0], tables.items(), strict=True):
+        for name, row in table["rows"].items():
+            ci = np.asarray(row["iqm_ci95"], dtype=np.float64).T  # (2, budgets)
+            plot_utils.plot_sample_efficiency_curve(
+                np.asarray(row["budgets"]), {name: np.asarray(row["iqm"])}, {name: ci},
+                algorithms=[name], colors=colors, ax=ax, xlabel="env steps",
+                ylabel="IQM gain over the paper's rule", labelsize="large",
+                ticklabelsize="medium")
+        for k, (base, gain) in enumerate((table.get("baselines") or {}).items()):
+            ax.axhline(gain, color="0.4", linestyle=("--", ":")[k % 2], linewidth=1,
+                       label=f"{base} (no training)")
+        ax.axhline(0.0, color="0.7", linewidth=0.8)
+        ax.set_xscale("log")
+        ax.set_title(f"{task}\n(paper's rule 0, hindsight bound 1; 95 % CIs)", fontsize=10)
+        ax.legend(fontsize=8, loc="best")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -7,6 +7,8 @@
   :func:`probability_of_improvement` - the ``rliable`` package (the ``bench`` extra): runs
   resampled with replacement independently within each task (column) of a ``(runs, tasks)``
   score matrix; IQM, mean, median and optimality gap; P(X > Y);
+* :func:`sample_efficiency` - rliable's sample-efficiency curve: the IQM at each of several
+  env-step budgets with its stratified-bootstrap CI;
 * :func:`normalized_score`, :func:`gain_over_paper_rule`, :func:`relative_score_ci` - scores
   from suite totals.
 """
@@ -180,6 +182,37 @@ def aggregate_metrics(scores: np.ndarray, confidence: float = 0.95, n_resamples:
         out[name] = float(point[k])
         out[f"{name}_ci95"] = [float(lo[k]), float(hi[k])]
     return out
+
+
+def sample_efficiency(score_dict: dict[str, np.ndarray], confidence: float = 0.95,
+                      n_resamples: int = 2_000, seed: int = 0
+                      ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """IQM per budget of ``(runs, tasks, budgets)`` score arrays, with 95 % stratified-bootstrap
+    CIs: rliable's sample-efficiency recipe (``get_interval_estimates`` with
+    ``aggregate_iqm`` applied to each budget's ``(runs, tasks)`` slice), seeded.
+
+    Returns the point estimates ``(budgets,)`` and the intervals ``(2, budgets)`` per name.
+    One run: the intervals are the points.
+    """
+    _, metrics = _rliable()
+
+    def func(scores):
+        return np.array([metrics.aggregate_iqm(scores[..., k]) for k in range(scores.shape[-1])])
+
+    arrays = {k: np.asarray(v, dtype=np.float64) for k, v in score_dict.items()}
+    for name, a in arrays.items():
+        if a.ndim != 3 or a.size == 0:
+            raise ValueError(f"{name}: scores must be a non-empty (runs, tasks, budgets) array, "
+                             f"got {a.shape}")
+    single = {k: v for k, v in arrays.items() if v.shape[0] == 1}
+    several = {k: v for k, v in arrays.items() if v.shape[0] > 1}
+    points = {k: func(v) for k, v in single.items()}
+    cis = {k: np.stack([points[k], points[k]]) for k in single}
+    if several:
+        p, ci = interval_estimates(several, func, confidence, n_resamples, seed)
+        points.update(p)
+        cis.update(ci)
+    return ({k: points[k] for k in arrays}, {k: cis[k] for k in arrays})
 
 
 def pairwise_improvement(x: np.ndarray, y: np.ndarray) -> float:

@@ -1,8 +1,9 @@
 """The leaderboard: the ledger of a benchmark sweep gathered into per-task rows (normalised
 score, gain over the paper's rule, steady-state regret, cost, steps and wall time, each
 with its 95 % CI), rliable's aggregates, performance profiles and probabilities of
-improvement (:func:`gather`), written as ``results.json``, ``leaderboard.md`` and the
-rliable figures (:func:`write_results`)."""
+improvement, and each learner's gain at equal env-step budgets with rliable's
+sample-efficiency curves (:func:`gather`), written as ``results.json``, ``leaderboard.md``
+and the rliable figures (:func:`write_results`)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,12 @@ from typing import Any
 import numpy as np
 
 from agents.environments import register_envs
-from agents.evaluation.plots import plot_aggregates, plot_performance_profiles, plot_poi
+from agents.evaluation.plots import (
+    plot_aggregates,
+    plot_performance_profiles,
+    plot_poi,
+    plot_sample_efficiency,
+)
 from agents.evaluation.statistics import (
     aggregate_metrics,
     bootstrap_ci,
@@ -22,6 +28,7 @@ from agents.evaluation.statistics import (
     performance_profiles,
     probability_of_improvement,
     relative_score_ci,
+    sample_efficiency,
 )
 from agents.evaluation.suite import suite_seeds
 from agents.sweep.ledger import (
@@ -146,6 +153,84 @@ def score_top(task: str, oracle_run: dict[str, Any]) -> dict[str, Any]:
     return {"returns": [b.lower for b in bounds], "upper": [b.upper for b in bounds]}
 
 
+def _run_gains(evaluations: dict[int, dict[str, Any]], budgets: list[int], top: np.ndarray,
+               paper: np.ndarray, blocks: list[np.ndarray]) -> tuple[list[float], np.ndarray]:
+    """One run's gain over the paper's rule at each budget from suite totals, and per block
+    ``(blocks, budgets)``, from its per-episode returns at the budgets."""
+    totals, per_block = [], []
+    for b in budgets:
+        r = np.asarray(evaluations[b]["returns"], dtype=np.float64)
+        totals.append(gain_over_paper_rule(r.sum(), top.sum(), paper.sum()))
+        per_block.append([gain_over_paper_rule(r[k].sum(), top[k].sum(), paper[k].sum())
+                          for k in blocks])
+    return totals, np.array(per_block).T
+
+
+def equal_budgets(matrix: Matrix, task: str, records: dict[str, dict[str, Any]],
+                  refs: dict[str, Any], cost_limit: float | None, seed: int = 0,
+                  n_resamples: int = 2_000) -> dict[str, Any]:
+    """Each learner's gain over the paper's rule at the matrix's budgets on ``task``.
+
+    From the per-episode returns each trial's training wrote at each budget
+    (``budget_evaluations.json``, carried in its ledger record), scored against the same
+    references as the task's table (the hindsight bound and the baselines trial's
+    paper's rule): per budget the mean over runs of the run's suite-total gain with its
+    95 % CI over runs, and rliable's IQM over runs × suite blocks with its 95 %
+    stratified-bootstrap CI (:func:`~agents.evaluation.statistics.sample_efficiency`); the
+    step counts the budgets were evaluated at; on a constrained task how many runs kept
+    every suite episode within the cost limit at that budget. A run without every budget
+    it should have reached is left out (listed in ``incomplete``)."""
+    top, paper = _arr(refs["top"], "returns"), _arr(refs["paper_rule"], "returns")
+    blocks = _blocks(top.size, matrix.n_blocks)
+    rows: dict[str, dict[str, Any]] = {}
+    arrays: dict[str, np.ndarray] = {}
+    incomplete: list[str] = []
+    for algo in matrix.algorithms:
+        budgets = matrix.budgets_of(algo)
+        keys = [k for s in matrix.seeds if (k := f"{algo}/{task}/seed_{s}") in records]
+        if not budgets or not keys:
+            continue
+        runs, seeds = [], []
+        for key in keys:
+            evaluations = {e["budget"]: e for e in
+                           (records[key].get("budgets") or {}).get("evaluations", [])}
+            if all(b in evaluations and len(evaluations[b]["returns"]) == top.size
+                   for b in budgets):
+                runs.append(evaluations)
+                seeds.append(int(records[key]["seed"]))
+            else:
+                incomplete.append(key)
+        if not runs:
+            continue
+        gains = [_run_gains(run, budgets, top, paper, blocks) for run in runs]
+        totals = np.array([g[0] for g in gains])  # (runs, budgets)
+        arrays[algo] = np.stack([g[1] for g in gains])  # (runs, blocks, budgets)
+        row: dict[str, Any] = {
+            "budgets": budgets, "n_runs": len(runs), "seeds": seeds,
+            "timesteps": [[int(run[b]["timesteps"]) for b in budgets] for run in runs],
+            "per_run_gain": totals.tolist(),
+            "gain_over_paper_rule": totals.mean(axis=0).tolist(),
+            "gain_over_paper_rule_ci95": [_interval(list(totals[:, j]), seed) if len(runs) > 1
+                                          else None for j in range(len(budgets))],
+            "block_gains": arrays[algo].tolist(),
+        }
+        if cost_limit is not None:
+            row["feasible_runs"] = [
+                sum(all(c is not None and c <= cost_limit + 1e-9 for c in run[b]["costs"])
+                    for run in runs) for b in budgets]
+        rows[algo] = row
+    if arrays:
+        points, cis = sample_efficiency(arrays, n_resamples=n_resamples, seed=seed)
+        for algo, row in rows.items():
+            row["iqm"] = points[algo].tolist()
+            row["iqm_ci95"] = np.asarray(cis[algo]).T.tolist()
+    baselines = {name: gain_over_paper_rule(_arr(refs[name], "returns").sum(), top.sum(),
+                                            paper.sum())
+                 for name in ("greedy_oracle", "fitted_rule") if name in refs}
+    return {"budgets": sorted({b for r in rows.values() for b in r["budgets"]}),
+            "rows": rows, "baselines": baselines, "incomplete": incomplete}
+
+
 def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
            ) -> dict[str, Any]:
     """Leaderboard rows per task, rliable aggregates, profiles and probabilities of
@@ -155,6 +240,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
     tasks: dict[str, list[dict[str, Any]]] = {}
     normalised_tasks: list[str] = []
     limits = {task: task_cost_limit(task) for task in matrix.tasks}
+    budget_tables: dict[str, dict[str, Any]] = {}
     for task in matrix.tasks:
         limit = limits[task]
         base = records.get(f"baselines/{task}")
@@ -162,6 +248,9 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         if base and {"greedy_oracle", "untuned", "paper_rule"} <= set(base["agents"]):
             refs = dict(base["agents"], top=score_top(task, base["agents"]["greedy_oracle"]))
             normalised_tasks.append(task)
+            table = equal_budgets(matrix, task, records, refs, limit, seed, n_resamples)
+            if table["rows"]:
+                budget_tables[task] = table
         rows = []
         if base:
             for name, run in base["agents"].items():
@@ -233,7 +322,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
             "constrained_tasks": {t: limits[t] for t in constrained},
             "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
-            "performance_profiles": profiles, "missing_trials": missing,
+            "performance_profiles": profiles, "equal_budgets": budget_tables,
+            "missing_trials": missing,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
 
 
@@ -247,6 +337,61 @@ def _ci(row: dict[str, Any], key: str, digits: int) -> str:
     if ci and ci[1] > ci[0]:
         text += f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
     return text
+
+
+def _fmt_interval(value: float, ci: list[float] | None, digits: int = 3) -> str:
+    text = f"{value:.{digits}f}"
+    if ci and ci[1] > ci[0]:
+        text += f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+    return text
+
+
+def _equal_budget_lines(results: dict[str, Any]) -> list[str]:
+    """The "gain at equal budgets" tables: one per task, a column per budget."""
+    tables = results.get("equal_budgets") or {}
+    if not tables:
+        return []
+    lines = [
+        "## Gain over the paper's rule at equal env-step budgets", "",
+        "Each learner's current policy scored on the task's suite during training, at the "
+        "first step count at or past each budget (steps come in chunks of n_envs; "
+        "`budget_evaluations.json` in each run folder), against the same references as the "
+        "tables above (paper's rule 0, the hindsight bound 1). Cell: rliable's IQM over runs "
+        "× suite blocks with its 95 % stratified-bootstrap CI; then the mean over runs of "
+        "the suite-total gain. A budget above an algorithm's own is left blank. "
+        "Curves: `sample_efficiency.png`.", ""]
+    for task, table in tables.items():
+        budgets = table["budgets"]
+        lines += [f"### {task}", "",
+                  "| agent | runs | " + " | ".join(f"{b:,} steps".replace(",", " ")
+                                                  for b in budgets) + " | steps past the "
+                  "budget (max) |",
+                  "|---|---:|" + "---:|" * len(budgets) + "---:|"]
+        for name, row in table["rows"].items():
+            cells = []
+            for b in budgets:
+                if b not in row["budgets"]:
+                    cells.append("–")
+                    continue
+                j = row["budgets"].index(b)
+                cell = (f"{_fmt_interval(row['iqm'][j], row['iqm_ci95'][j])}; mean "
+                        f"{row['gain_over_paper_rule'][j]:.3f}")
+                if "feasible_runs" in row:
+                    cell += f" ({row['feasible_runs'][j]}/{row['n_runs']} feasible)"
+                cells.append(cell)
+            past = max(t - b for ts in row["timesteps"] for t, b in zip(ts, row["budgets"],
+                                                                         strict=True))
+            lines.append(f"| **{name}** | {row['n_runs']} | " + " | ".join(cells)
+                         + f" | {past} |")
+        base = table.get("baselines") or {}
+        if base:
+            lines += ["", "Without training (the same at every budget): "
+                      + ", ".join(f"{k} {v:.3f}" for k, v in base.items()) + "."]
+        if table.get("incomplete"):
+            lines += ["", "Runs without every budget evaluation (left out): "
+                      + ", ".join(table["incomplete"]) + "."]
+        lines.append("")
+    return lines
 
 
 def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) -> str:
@@ -335,6 +480,7 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
             lines.append(f"- P({x} > {y}) = {p['probability']:.3f} "
                          f"[{p['ci95'][0]:.3f}, {p['ci95'][1]:.3f}]")
         lines.append("")
+    lines += _equal_budget_lines(results)
     if results["missing_trials"]:
         lines += ["Trials not finished (not in the ledger): "
                   + ", ".join(results["missing_trials"]), ""]
@@ -365,6 +511,9 @@ def write_results(matrix: Matrix, out: Path, seed: int = 0) -> list[Path]:
     if results["probability_of_improvement"]:
         figures.append(plot_poi(results["probability_of_improvement"],
                                 out / "probability_of_improvement.png"))
+    if results["equal_budgets"]:
+        figures.append(plot_sample_efficiency(results["equal_budgets"],
+                                              out / "sample_efficiency.png"))
     results["figures"] = [f.name for f in figures]
     sweeps_path = out / SWEEPS_FILE
     sweeps = json.loads(sweeps_path.read_text()) if sweeps_path.is_file() else []
