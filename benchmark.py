@@ -8,8 +8,9 @@
 
 One trial = train (agents.training.trainer.train) then score on the benchmark suite; one more
 per task runs the baselines. Finished trials are kept in <output>/trials/ and never rerun. Writes
-<output>/results.json, leaderboard.md, aggregates.png, performance_profiles.png and
-probability_of_improvement.png. Logic: agents/sweep/.
+<output>/results.json, leaderboard.md, aggregates.png, performance_profiles.png,
+probability_of_improvement.png and sample_efficiency.png (every learner's gain at the equal
+env-step budgets 1e4 … 1e6, scored on the suite during training). Logic: agents/sweep/.
 """
 
 from __future__ import annotations

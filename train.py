@@ -6,10 +6,12 @@ agents/config/zoo/ppo.yml).
     python train.py --resume                         # continue an interrupted run exactly
     python train.py --env-kwargs                     # train on the env as registered
     python train.py --algo ppo_lagrangian --env SlopeTractionStable-v0   # PPO-Lagrangian
+    python train.py --budgets 10000 30000 100000     # + the benchmark suite at those steps
     tensorboard --logdir runs                        # watch it
 
 Writes runs/<algo>/<env>/seed_<s>/{model.zip, vecnormalize.json, config.yml,
-evaluations.json, learning_curve.png, checkpoints/, tb/}; a run folder is locked while it
+evaluations.json, learning_curve.png, checkpoints/, tb/} (and budget_evaluations.json with
+--budgets); a run folder is locked while it
 is written. The flags are the fields of agents.training.train_config.TrainConfig; the logic
 lives in agents.training.trainer.
 """

@@ -214,15 +214,22 @@ def plot_poi(poi: dict[str, dict[str, Any]], path: Path) -> Path:
 def plot_sample_efficiency(tables: dict[str, dict[str, Any]], path: Path) -> Path:
     """rliable's sample-efficiency curves, one panel per task: each learner's IQM gain over
     the paper's rule (runs × suite blocks) against env steps (log scale), with its 95 %
-    stratified-bootstrap band; the baselines' gains (no training) as dashed lines."""
+    stratified-bootstrap band; the baselines' gains (no training) as grey lines; on a
+    constrained task a red cross where a run was over the cost limit at that budget."""
     import seaborn as sns
     from rliable import plot_utils
 
     names = list(dict.fromkeys(n for t in tables.values() for n in t["rows"]))
     colors = dict(zip(names, sns.color_palette("colorblind", n_colors=len(names)), strict=True))
     n = len(tables)
-    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.4), squeeze=False, constrained_layout=True)
-    for ax, (task, table) in zip(axes[0], tables.items(), strict=True):
+    cols = min(n, 2)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.2 * cols, 4.6 * rows), squeeze=False,
+                             constrained_layout=True)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    for ax, (task, table) in zip(axes.flat, tables.items(), strict=False):
+        flagged = False
         for name, row in table["rows"].items():
             ci = np.asarray(row["iqm_ci95"], dtype=np.float64).T  # (2, budgets)
             plot_utils.plot_sample_efficiency_curve(
@@ -230,13 +237,29 @@ def plot_sample_efficiency(tables: dict[str, dict[str, Any]], path: Path) -> Pat
                 algorithms=[name], colors=colors, ax=ax, xlabel="env steps",
                 ylabel="IQM gain over the paper's rule", labelsize="large",
                 ticklabelsize="medium")
+            if "feasible_runs" in row:
+                bad = np.asarray(row["feasible_runs"]) < row["n_runs"]
+                if bad.any():
+                    ax.plot(np.asarray(row["budgets"])[bad], np.asarray(row["iqm"])[bad], "x",
+                            color="red", markersize=11, markeredgewidth=2,
+                            label=None if flagged else "a run over the cost limit")
+                    flagged = True
         for k, (base, gain) in enumerate((table.get("baselines") or {}).items()):
             ax.axhline(gain, color="0.4", linestyle=("--", ":")[k % 2], linewidth=1,
                        label=f"{base} (no training)")
         ax.axhline(0.0, color="0.7", linewidth=0.8)
         ax.set_xscale("log")
-        ax.set_title(f"{task}\n(paper's rule 0, hindsight bound 1; 95 % CIs)", fontsize=10)
+        ax.set_xticks(table["budgets"], [_steps_label(b) for b in table["budgets"]])
+        ax.minorticks_off()
+        ax.set_title(f"{task}: paper's rule 0, hindsight bound 1 (95 % CIs)", fontsize=10)
         ax.legend(fontsize=8, loc="best")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def _steps_label(steps: int) -> str:
+    """10 000 -> "10k", 1 000 000 -> "1M"."""
+    if steps >= 1_000_000:
+        return f"{steps / 1e6:g}M"
+    return f"{steps / 1e3:g}k" if steps >= 1_000 else str(steps)

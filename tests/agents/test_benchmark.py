@@ -76,6 +76,8 @@ def test_trials_keep_training_and_suite_seeds_apart(tmp_path):
         check_training_seed(cfg.seed, cfg.n_envs)  # raises if it could reach the suite's
         assert cfg.seed + cfg.n_envs < MAX_TRAINING_SEED <= SUITE_SEED_BASE
         assert Path(cfg.output_dir).is_relative_to(tmp_path)
+        # the equal budgets within its own budget, on the trial's suite
+        assert cfg.budgets == [1_000, 3_000, 10_000] and cfg.budget_episodes == m.n_episodes
     assert suite_seeds(m.n_episodes).min() >= SUITE_SEED_BASE
 
 
@@ -213,8 +215,17 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     for task in matrix.tasks:
         assert f"## {task}" in board
     assert "IQM score" in board and "P(ppo > paper_rule)" in board
+    # every learner trial was scored at the equal budgets during training
+    assert set(results["equal_budgets"]) == set(results["normalised_tasks"])
+    for table in results["equal_budgets"].values():
+        ppo = table["rows"]["ppo"]
+        assert ppo["budgets"] == [1_000, 3_000, 10_000] and ppo["n_runs"] == len(matrix.seeds)
+        assert all(b <= t < b + 16 for ts in ppo["timesteps"]  # 16 envs: chunks of 16
+                   for t, b in zip(ts, ppo["budgets"], strict=True))
+    assert "## Gain over the paper's rule at equal env-step budgets" in board
     for name in ("aggregates_normalized_score.png", "aggregates_gain_over_paper_rule.png",
-                 "performance_profiles.png", "probability_of_improvement.png"):
+                 "performance_profiles.png", "probability_of_improvement.png",
+                 "sample_efficiency.png"):
         assert (out / name).stat().st_size > 10_000, name
         assert f"]({name})" in board
 
