@@ -16,7 +16,7 @@ algorithm, for
   (:class:`~agents.training.callbacks.BudgetEvalCallback`, the same for every algorithm;
   its entries get :meth:`~TrainingHooks.evaluation_entries` too).
 
-The base class adds nothing: plain SB3 training.
+The base class adds nothing but the budget evaluations a run asks for: plain SB3 training.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from agents.training.callbacks import BudgetEvalCallback
 
 
 class TrainingHooks:
-    """No extra env wrapper, callback, checkpoint state or record.
+    """No extra env wrapper, callback, checkpoint state or record; the budget evaluations.
 
     Parameters
     ----------
