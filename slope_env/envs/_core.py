@@ -31,9 +31,10 @@ import numpy as np
 
 from slope_env.model.retry import robust_solve
 
-from ._noise import episode_key, knot, normal_pair, uniform
+from ._noise import PREVIEW_COUNTER, episode_key, knot, normal_pair, uniform
 from ._setup import (
     CLINOMETER_MARGIN,
+    MAX_PREVIEWS,
     OU_THETA,
     SNAP_ECCENTRICITY,
     SNAP_HOOK_HEIGHT,
@@ -48,7 +49,8 @@ __all__ = [
     "INFO_STR_KEYS", "CONSTRAINED_INFO_KEYS", "ResetDraws", "reset_draws", "terrain_slope",
     "slip_level", "initial_mechanism", "outside_safety_box", "step_info", "last_state",
     "advance_knots", "snap_to_limits", "move_mechanism", "next_slip", "outcome",
-    "termination_reason", "exact_channels", "clinometer", "slip_meter",
+    "termination_reason", "exact_channels", "clinometer", "slip_meter", "move_energy",
+    "terrain_ahead", "preview", "speed_readings", "ENERGY_INFO_KEYS",
 ]
 
 # ---- random-draw layout -------------------------------------------------------------
@@ -71,6 +73,10 @@ INFO_STR_KEYS = ("termination_reason",)
 #: optimum over the same mechanism box (e [-], H [cm], T_D [N]).
 CONSTRAINED_INFO_KEYS = ("front_load_margin", "e_opt_unconstrained", "H_opt_unconstrained",
                          "T_D_opt_unconstrained")
+
+#: The float keys a task with a mechanism drive adds on every step: the energy of the
+#: step's move [N·cm] and the drawbar work T_D s_0 (1 − i_rd) of its control period [N·cm].
+ENERGY_INFO_KEYS = ("mechanism_energy", "drawbar_work")
 
 _TD, _WF, _WR, _SF, _SR, _SKID = (CH[k] for k in ("tractive_effort", "front_load",
                                                   "rear_load", "front_sinkage",
@@ -308,23 +314,28 @@ def outcome(setup: Setup, v, slope, slip, eccentricity, hook_height, infeasible=
     if infeasible is None:
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
     stops = infeasible if s.terminate_on_infeasible else np.zeros_like(infeasible)
+    # with a mechanism drive the reward is drawbar work per wheel travel: T_D (1 - i) / W
+    gain = td * (1.0 - slip) if s.mechanism_drive is not None else td
     if s.front_load_fraction is not None:
         violates = ~(wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
         cost = (violates | infeasible).astype(np.float64)
         terminated = stops.copy()
-        reward = td / s.weight - s.safety_penalty * cost if s.safety_penalty else td / s.weight
+        reward = gain / s.weight - s.safety_penalty * cost if s.safety_penalty else gain / s.weight
+        if s.front_load_penalty_slope is not None:  # a hinge of the W_f deficit [N]
+            reward = reward - (s.front_load_penalty_slope / s.weight) * np.maximum(
+                s.front_load_threshold - wf, 0.0)
         regret = v[_TO] - td
     else:
         outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
         terminated = stops | (outside & s.terminate_on_safety_violation)
         cost = (outside | infeasible).astype(np.float64)
         if s.safety_penalty_slope is not None:  # a hinge of the distance outside [N]
-            objective = td - hinge_penalty(s.safety_penalty_slope, s.safety_box,
-                                           eccentricity, hook_height)
-            reward, regret = objective / s.weight, v[_JO] - objective
+            penalty_n = hinge_penalty(s.safety_penalty_slope, s.safety_box, eccentricity,
+                                      hook_height)
+            reward, regret = (gain - penalty_n) / s.weight, v[_JO] - (td - penalty_n)
         else:
             penalty = s.safety_penalty * outside
-            reward = td / s.weight - penalty if s.can_leave_box else td / s.weight
+            reward = gain / s.weight - penalty if s.can_leave_box else gain / s.weight
             regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
     if infeasible.any():
         reward = np.where(infeasible, s.infeasible_reward, reward)
@@ -349,6 +360,56 @@ def exact_channels(setup: Setup, v, soil, slope, slip, eccentricity, hook_height
         for k, name in _EXACT:
             v[k, idx] = np.where(ok, st[name], v[k, idx])
     return ~feasible
+
+
+def move_energy(setup: Setup, slope, d_eccentricity, d_hook_height):
+    """The energy of the mechanism's move [N·cm] at slope β [rad]
+    (:func:`slope_env.model.mechanism_drive.move_energy`; 0 without a drive)."""
+    drive = setup.mechanism_drive
+    if drive is None:
+        return np.zeros_like(np.asarray(slope, dtype=np.float64))
+    from slope_env.model.mechanism_drive import move_energy as energy
+
+    return energy(drive, setup.weight, float(setup.model.vehicle.wheelbase), slope,
+                  d_eccentricity, d_hook_height)
+
+
+def terrain_ahead(key, centre, radius, position, spacing: float, distances):
+    """The terrain slope [rad] at ``position + d`` [cm] for each preview distance d: rows
+    (copies) by columns (distances), from the episode's knots."""
+    u = (np.asarray(position, dtype=np.float64)[:, None] + np.asarray(distances)[None, :]) \
+        / spacing
+    k = np.floor(u)
+    keys = np.broadcast_to(np.asarray(key)[:, None], u.shape)
+    a, b = knot(keys, k.astype(np.int64)), knot(keys, k.astype(np.int64) + 1)
+    return terrain_slope(np.asarray(centre)[:, None], np.asarray(radius)[:, None], a, b, u - k)
+
+
+def preview(setup: Setup, ahead, key, step):
+    """The terrain map's readings of the slopes ``ahead`` (rows by distances) [rad]: plus
+    noise of std ``preview_noise`` (counter-based: :data:`PREVIEW_COUNTER`), within the
+    clinometer's range."""
+    s = setup
+    if s.preview_noise:
+        n_d = ahead.shape[1]
+        c = (PREVIEW_COUNTER + np.asarray(step, dtype=np.int64)[:, None] * MAX_PREVIEWS
+             + np.arange(n_d)[None, :]).astype(np.uint64)
+        keys = np.broadcast_to(np.asarray(key)[:, None], ahead.shape)
+        ahead = ahead + s.preview_noise * normal_pair(keys, c)[0]
+    return _clip(ahead, s.slope_range[0] - CLINOMETER_MARGIN,
+                 s.slope_range[1] + CLINOMETER_MARGIN)
+
+
+def speed_readings(setup: Setup, slip, key, step):
+    """``slip_sensor="speeds"``: the wheel-speed and ground-speed readings [cm/s], R_r ω_r
+    and R_r ω_r (1 − i_rd) plus noise (the pair of the slip meter's stream), within
+    [0, 2 R_r ω_r]."""
+    s = setup
+    z_w, z_g = normal_pair(key, STREAMS * step + S_METER)
+    hi = 2.0 * s.wheel_speed
+    wheel = _clip(s.wheel_speed + s.wheel_speed_noise * z_w, 0.0, hi)
+    ground = _clip(s.wheel_speed * (1.0 - slip) + s.ground_speed_noise * z_g, 0.0, hi)
+    return wheel, ground
 
 
 def clinometer(setup: Setup, slope, inclination, z):

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-__all__ = ["episode_key", "normal_pair", "uniform", "knot", "TERRAIN_COUNTER"]
+__all__ = ["episode_key", "normal_pair", "uniform", "knot", "TERRAIN_COUNTER", "PREVIEW_COUNTER"]
 
 _MASK = 0xFFFFFFFFFFFFFFFF
 _GOLDEN, _M1, _M2 = 0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
@@ -25,6 +25,9 @@ _TWO_PI = 2.0 * math.pi
 _2_32, _2_53 = 2.0 ** -32, 2.0 ** -53
 #: Counters of the terrain knots (disjoint from the per-step counters).
 TERRAIN_COUNTER = 1 << 63
+#: Counters of the terrain map's preview noise (``PREVIEW_COUNTER + step * MAX_PREVIEWS +
+#: j``; disjoint from the per-step and the terrain counters).
+PREVIEW_COUNTER = 1 << 62
 
 
 def episode_key(u_hi, u_lo):

@@ -8,12 +8,24 @@ tests/envs/test_env_vector.py checks N single envs against it step for step.
 
 from __future__ import annotations
 
+import math
+
 from slope_env.model.retry import robust_solve
 
-from ._core import S_JUMP, S_LEVEL, S_METER, STREAMS, outside_safety_box, slip_level, step_info
-from ._noise import knot, normal_pair, uniform
+from ._core import (
+    S_JUMP,
+    S_LEVEL,
+    S_METER,
+    STREAMS,
+    outside_safety_box,
+    slip_level,
+    step_info,
+    terrain_slope,
+)
+from ._noise import PREVIEW_COUNTER, knot, normal_pair, uniform
 from ._setup import (
     CLINOMETER_MARGIN,
+    MAX_PREVIEWS,
     OU_THETA,
     SNAP_ECCENTRICITY,
     SNAP_HOOK_HEIGHT,
@@ -23,7 +35,8 @@ from ._setup import (
 from .table.grid import CH, MODEL_CHANNELS
 
 __all__ = ["advance_knots", "snap_to_limits", "move_mechanism", "next_slip", "outcome",
-           "termination_reason", "exact_channels", "clinometer", "slip_meter"]
+           "termination_reason", "exact_channels", "clinometer", "slip_meter", "move_energy",
+           "terrain_ahead", "preview", "speed_readings"]
 
 _TD, _WF, _WR, _FEAS, _TO, _JO = (CH[k] for k in ("tractive_effort", "front_load",
                                                   "rear_load", "feasible", "T_D_opt",
@@ -119,11 +132,16 @@ def outcome(setup: Setup, v: list[float], slope: float, slip: float, eccentricit
     if infeasible is None:
         infeasible = (v[_FEAS] <= 0.5) | (wf <= 0.0) | (wr <= 0.0)
     stops = infeasible and s.terminate_on_infeasible
+    gain = td * (1.0 - slip) if s.mechanism_drive is not None else td
     if s.front_load_fraction is not None:
         violates = not (wf >= s.front_load_threshold)  # NaN violates, as in front_load_cost
         cost = 1.0 if (violates or infeasible) else 0.0
         terminated = stops
-        reward = s.infeasible_reward if infeasible else td / s.weight - s.safety_penalty * cost
+        reward = gain / s.weight - s.safety_penalty * cost
+        if s.front_load_penalty_slope is not None and wf < s.front_load_threshold:
+            reward -= (s.front_load_penalty_slope / s.weight) * (s.front_load_threshold - wf)
+        if infeasible:
+            reward = s.infeasible_reward
         regret = v[_TO] - td
     else:
         outside = s.can_leave_box and outside_safety_box(s, eccentricity, hook_height)
@@ -132,13 +150,13 @@ def outcome(setup: Setup, v: list[float], slope: float, slip: float, eccentricit
         if s.safety_penalty_slope is not None:  # a hinge of the distance outside [N]
             (elo, ehi), (hlo, hhi) = s.safety_box
             k_e, k_h = s.safety_penalty_slope
-            objective = td - (k_e * max(elo - eccentricity, eccentricity - ehi, 0.0)
-                              + k_h * max(hlo - hook_height, hook_height - hhi, 0.0))
-            reward = s.infeasible_reward if infeasible else objective / s.weight
-            regret = v[_JO] - objective
+            penalty_n = (k_e * max(elo - eccentricity, eccentricity - ehi, 0.0)
+                         + k_h * max(hlo - hook_height, hook_height - hhi, 0.0))
+            reward = s.infeasible_reward if infeasible else (gain - penalty_n) / s.weight
+            regret = v[_JO] - (td - penalty_n)
         else:
             penalty = s.safety_penalty if outside else 0.0
-            reward = s.infeasible_reward if infeasible else td / s.weight - penalty
+            reward = s.infeasible_reward if infeasible else gain / s.weight - penalty
             regret = (v[_JO] - (td - penalty * s.weight)) if s.can_leave_box else v[_JO] - td
     reason = termination_reason(infeasible, terminated, wf, wr) if terminated else ""
     return reward, terminated, step_info(s, v, slope, slip, eccentricity, hook_height,
@@ -156,6 +174,58 @@ def exact_channels(setup: Setup, v: list[float], soil: int, slope: float, slip: 
     for k, name in _EXACT:
         v[k] = float(st[name][0])
     return False
+
+
+def move_energy(setup: Setup, slope: float, d_eccentricity: float, d_hook_height: float
+                ) -> float:
+    """The energy of the mechanism's move [N·cm] (see :func:`._core.move_energy`)."""
+    drive = setup.mechanism_drive
+    if drive is None:
+        return 0.0
+    scale = setup.weight * float(setup.model.vehicle.wheelbase)
+    friction, gravity = drive.ballast_friction * math.cos(slope), math.sin(slope)
+    if d_eccentricity > 0.0:
+        e = scale * max(friction - gravity, 0.0) * d_eccentricity
+    else:
+        e = scale * max(friction + gravity, 0.0) * -d_eccentricity
+    if d_hook_height > 0.0:
+        h = (drive.hook_carriage_weight + drive.hook_rail_friction) * d_hook_height
+    else:
+        h = max(drive.hook_rail_friction - drive.hook_carriage_weight, 0.0) * -d_hook_height
+    return (e + h) / drive.efficiency
+
+
+def terrain_ahead(key: int, centre: float, radius: float, position: float, spacing: float,
+                  distances: tuple[float, ...]) -> list[float]:
+    """The terrain slope [rad] at ``position + d`` for each preview distance d."""
+    out = []
+    for d in distances:
+        u = (position + d) / spacing
+        k = int(math.floor(u))
+        out.append(terrain_slope(centre, radius, knot(key, k), knot(key, k + 1), u - k))
+    return out
+
+
+def preview(setup: Setup, ahead: list[float], key: int, step: int) -> list[float]:
+    """The terrain map's readings of the slopes ``ahead`` (see :func:`._core.preview`)."""
+    s = setup
+    lo = s.slope_range[0] - CLINOMETER_MARGIN
+    hi = s.slope_range[1] + CLINOMETER_MARGIN
+    out = []
+    for j, a in enumerate(ahead):
+        if s.preview_noise:
+            a += s.preview_noise * normal_pair(key, PREVIEW_COUNTER + step * MAX_PREVIEWS + j)[0]
+        out.append(_clip(a, lo, hi))
+    return out
+
+
+def speed_readings(setup: Setup, slip: float, key: int, step: int) -> tuple[float, float]:
+    """The wheel-speed and ground-speed readings [cm/s] (see :func:`._core.speed_readings`)."""
+    s = setup
+    z_w, z_g = normal_pair(key, STREAMS * step + S_METER)
+    hi = 2.0 * s.wheel_speed
+    return (_clip(s.wheel_speed + s.wheel_speed_noise * z_w, 0.0, hi),
+            _clip(s.wheel_speed * (1.0 - slip) + s.ground_speed_noise * z_g, 0.0, hi))
 
 
 def clinometer(setup: Setup, slope: float, inclination: float, z: float) -> float:

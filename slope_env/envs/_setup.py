@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
@@ -26,9 +26,13 @@ from .table.grid import TableGrid, check_spacing
 from .table.interpolation import Interpolator
 from .table.task_optimum import TaskFlat, task_optimum
 
+if TYPE_CHECKING:
+    from slope_env.model.mechanism_drive import MechanismDrive
+
 __all__ = ["Setup", "make_setup", "TaskAttributes", "CONTROL_PERIOD", "OU_THETA",
            "OU_STD_FRACTION", "STEP_JUMP_PROB", "CLINOMETER_MARGIN", "SLIP_MODES",
-           "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "COST_LIMIT_STEPS"]
+           "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "COST_LIMIT_STEPS",
+           "SLIP_SENSORS", "MAX_PREVIEWS"]
 
 # ---- time and processes -------------------------------------------------------------
 #: Seconds of travel per env step (the vehicle advances R_r w_r (1 - i_rd) * this).
@@ -43,6 +47,11 @@ STEP_JUMP_PROB = 0.02
 CLINOMETER_MARGIN = math.pi / 18.0
 SLIP_MODES = ("ou", "constant", "steps", "log_steps")
 INITIAL_MECHANISMS = ("zero", "random")
+#: ``"meter"``: observation 1 is a slip meter; ``"speeds"``: no slip meter, a wheel-speed
+#: reading (observation 1) and a ground-speed reading (observation 4) instead [cm/s].
+SLIP_SENSORS = ("meter", "speeds")
+#: At most this many preview distances (terrain-map readings ahead of the vehicle).
+MAX_PREVIEWS = 16
 
 # ---- the safety test's float32 tolerance ----------------------------------------------
 #: A commanded e within this of a safety limit is placed exactly on it [-]. Agents that
@@ -150,6 +159,21 @@ class Setup:
     #: (e_opt [-], H_opt [cm], T_D_opt [N]) of the task's own objective at the table's
     #: (slope, slip) nodes (``None`` with a randomised soil: per soil, the table's own).
     task_optimum_values: np.ndarray | None = field(default=None, repr=False)
+    #: The hinge on the front-load deficit: reward − k · max(0, (f − tolerance) W − W_f) / W
+    #: (k dimensionless: N of reward per N of W_f below the limit), or ``None``.
+    front_load_penalty_slope: float | None = None
+    #: The mechanism's drive (its moves cost energy, counted against the drawbar work), or
+    #: ``None`` (moves are free and the reward is T_D / W).
+    mechanism_drive: MechanismDrive | None = None
+    #: Distances ahead of the vehicle [cm] at which the observation reads the terrain map.
+    preview_distances: tuple[float, ...] = ()
+    #: Std of the terrain map's error [rad].
+    preview_noise: float = 0.0
+    #: ``"meter"`` or ``"speeds"`` (:data:`SLIP_SENSORS`).
+    slip_sensor: str = "meter"
+    #: Std of the wheel-speed and the ground-speed readings [cm/s] (``"speeds"``).
+    wheel_speed_noise: float = 0.0
+    ground_speed_noise: float = 0.0
 
     # Derived quantities: computed on first use, then plain attributes (the step reads them).
     @cached_property
@@ -189,6 +213,35 @@ class Setup:
         if self.front_load_fraction is None:
             return -math.inf
         return (self.front_load_fraction - self.front_load_tolerance) * self.weight
+
+    @cached_property
+    def wheel_distance(self) -> float:
+        """s_0 = R_r ω_r Δt, the distance the rear wheels roll in one control period [cm]
+        (the vehicle advances s_0 (1 − i_rd))."""
+        return self.wheel_speed * CONTROL_PERIOD
+
+    @cached_property
+    def observation_names(self) -> tuple[str, ...]:
+        """The meaning of each observation entry (see the env docstring)."""
+        names = ["clinometer", "slip_meter" if self.slip_sensor == "meter" else "wheel_speed",
+                 "eccentricity", "hook_height"]
+        if self.slip_sensor == "speeds":
+            names.append("ground_speed")
+        names += [f"preview_{d:g}cm" for d in self.preview_distances]
+        return tuple(names)
+
+    def move_cost_coefficients(self, slope):
+        """The energy of a move in reward units, per unit of +Δe, −Δe, +ΔH [cm], −ΔH at
+        slope β [rad]: the drive's :func:`~slope_env.model.mechanism_drive.move_coefficients`
+        over W s_0 (zeros without a drive)."""
+        if self.mechanism_drive is None:
+            z = np.zeros_like(np.asarray(slope, dtype=np.float64))
+            return z, z, z, z
+        from slope_env.model.mechanism_drive import move_coefficients
+
+        scale = 1.0 / (self.weight * self.wheel_distance)
+        return tuple(c * scale for c in move_coefficients(
+            self.mechanism_drive, self.weight, float(self.model.vehicle.wheelbase), slope))
 
     def models_for(self, soil_index: int) -> Any:
         return self.pool.models[soil_index] if self.pool is not None else self.model
@@ -262,6 +315,26 @@ class TaskAttributes:
     def cost_limit(self) -> float | None:
         """The cost budget per :data:`COST_LIMIT_STEPS`-step episode, or ``None``."""
         return self.setup.cost_limit
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        """The meaning of each observation entry (``Setup.observation_names``)."""
+        return self.setup.observation_names
+
+    @property
+    def mechanism_drive(self) -> Any:
+        """The mechanism's drive (``MechanismDrive``), or ``None`` (moves are free)."""
+        return self.setup.mechanism_drive
+
+    def measured_slip(self, observation) -> np.ndarray:
+        """The slip ratio a controller reads off observations (rows): the slip meter, or
+        with ``slip_sensor="speeds"`` 1 − ground speed / wheel speed (clipped to [0, 1])."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if self.setup.slip_sensor == "meter":
+            return obs[..., 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = obs[..., 4] / obs[..., 1]
+        return np.clip(1.0 - np.nan_to_num(ratio, nan=1.0, posinf=0.0, neginf=1.0), 0.0, 1.0)
 
     def task_optimum(self, slope, slip_ratio):
         """(e_opt [-], H_opt [cm], T_D_opt [N]) of this task's own objective at (slope
@@ -417,6 +490,68 @@ def _hinge(safety_penalty_slope: Any, safety_penalty: float, can_leave: bool
     return k_e, k_h
 
 
+def _front_load_hinge(front_load_penalty_slope: Any, f_load: float | None) -> float | None:
+    """k of the hinge on the front-load deficit (needs ``front_load_fraction``)."""
+    if front_load_penalty_slope is None:
+        return None
+    k = _number("front_load_penalty_slope", front_load_penalty_slope)
+    if k < 0:
+        raise ValueError(f"front_load_penalty_slope={front_load_penalty_slope!r}: needs a "
+                         "finite value >= 0 (N of reward per N of W_f below the limit)")
+    if f_load is None:
+        raise ValueError("front_load_penalty_slope prices the front-load deficit: it needs "
+                         "front_load_fraction")
+    return k
+
+
+def _drive(mechanism_drive: Any) -> MechanismDrive | None:
+    """The mechanism's drive: ``None``, a ``MechanismDrive`` or a mapping of its fields."""
+    from slope_env.model.mechanism_drive import MechanismDrive
+
+    if mechanism_drive is None or isinstance(mechanism_drive, MechanismDrive):
+        return mechanism_drive
+    if not isinstance(mechanism_drive, Mapping):
+        raise ValueError(f"mechanism_drive={mechanism_drive!r}: expected None, a "
+                         "MechanismDrive or a mapping of its fields")
+    fields = set(MechanismDrive.__dataclass_fields__)
+    unknown = sorted(set(mechanism_drive) - fields)
+    if unknown:
+        raise ValueError(f"mechanism_drive: unknown field(s) {unknown}; the fields are "
+                         f"{sorted(fields)}")
+    return MechanismDrive(**dict(mechanism_drive))
+
+
+def _sensors(preview_distances: Any, preview_noise: Any, slip_sensor: Any,
+             wheel_speed_noise: Any, ground_speed_noise: Any, slip_noise: float
+             ) -> tuple[tuple[float, ...], float, str, float, float]:
+    """The terrain preview's distances and noise, and the slip sensor with its noises."""
+    if isinstance(preview_distances, str | bytes) or not hasattr(preview_distances, "__iter__"):
+        raise ValueError(f"preview_distances={preview_distances!r}: expected a sequence of "
+                         "distances ahead [cm]")
+    distances = tuple(_number("preview_distances", d) for d in preview_distances)
+    if any(d <= 0 for d in distances) or len(distances) > MAX_PREVIEWS:
+        raise ValueError(f"preview_distances={preview_distances!r}: needs at most "
+                         f"{MAX_PREVIEWS} distances > 0 [cm]")
+    noises = {}
+    for name, value in (("preview_noise", preview_noise),
+                        ("wheel_speed_noise", wheel_speed_noise),
+                        ("ground_speed_noise", ground_speed_noise)):
+        noises[name] = _number(name, value)
+        if noises[name] < 0:
+            raise ValueError(f"{name}={value!r}: needs a finite value >= 0")
+    if slip_sensor not in SLIP_SENSORS:
+        raise ValueError(f"slip_sensor={slip_sensor!r}: must be one of {SLIP_SENSORS}")
+    if slip_sensor == "speeds" and slip_noise:
+        raise ValueError("slip_noise is the slip meter's: with slip_sensor='speeds' there is "
+                         "none (use wheel_speed_noise, ground_speed_noise)")
+    if slip_sensor == "meter" and (noises["wheel_speed_noise"] or noises["ground_speed_noise"]):
+        raise ValueError("wheel_speed_noise / ground_speed_noise need slip_sensor='speeds'")
+    if noises["preview_noise"] and not distances:
+        raise ValueError("preview_noise needs preview_distances")
+    return (distances, noises["preview_noise"], slip_sensor, noises["wheel_speed_noise"],
+            noises["ground_speed_noise"])
+
+
 def _check_knot_spacing(terrain_knot_spacing: Any) -> float:
     spacing = _number("terrain_knot_spacing", terrain_knot_spacing)
     if spacing <= 0:
@@ -455,12 +590,23 @@ def _one_table(model: Any, grid: TableGrid, directory: Path | None, flat_of: Tas
     return table, interpolator, task_values
 
 
-def _observation_space(slope_range, e_range, h_range) -> spaces.Box:
-    """Clinometer [rad], slip meter [-], e [-], H [cm] (see the env docstring)."""
+def _observation_space(slope_range, e_range, h_range, slip_sensor: str, n_previews: int,
+                       wheel_speed: float) -> spaces.Box:
+    """Clinometer [rad], slip meter [-] (or wheel speed [cm/s]), e [-], H [cm], then the
+    ground speed [cm/s] with ``slip_sensor="speeds"``, then the terrain previews [rad]
+    (see the env docstring)."""
     margin = CLINOMETER_MARGIN
-    low = np.array([slope_range[0] - margin, 0.0, e_range[0], h_range[0]], dtype=np.float32)
-    high = np.array([slope_range[1] + margin, 1.0, e_range[1], h_range[1]], dtype=np.float32)
-    return spaces.Box(low, high, dtype=np.float32)
+    s_lo, s_hi = slope_range[0] - margin, slope_range[1] + margin
+    speed_hi = 2.0 * wheel_speed
+    low = [s_lo, 0.0, e_range[0], h_range[0]]
+    high = [s_hi, 1.0 if slip_sensor == "meter" else speed_hi, e_range[1], h_range[1]]
+    if slip_sensor == "speeds":
+        low.append(0.0)
+        high.append(speed_hi)
+    low += [s_lo] * n_previews
+    high += [s_hi] * n_previews
+    return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32),
+                      dtype=np.float32)
 
 
 def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
@@ -481,7 +627,12 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                cost_limit: float | None = None,
                front_load_tolerance: float | None = None,
                safety_penalty_slope: tuple[float, float] | None = None,
-               terminate_on_infeasible: bool = True) -> Setup:
+               terminate_on_infeasible: bool = True,
+               front_load_penalty_slope: float | None = None,
+               mechanism_drive: Any = None,
+               preview_distances: Any = (), preview_noise: float = 0.0,
+               slip_sensor: str = "meter", wheel_speed_noise: float = 0.0,
+               ground_speed_noise: float = 0.0) -> Setup:
     """Validate the constructor keywords and load (or build) the response table(s)."""
     exact = _flag("exact", exact)
     terminate = _flag("terminate_on_safety_violation", terminate_on_safety_violation)
@@ -504,6 +655,11 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     f_load, limit, tolerance = _front_load_task(front_load_fraction, cost_limit, random_soil,
                                                 terminate, front_load_tolerance)
     spacing = _check_knot_spacing(terrain_knot_spacing)
+    fl_hinge = _front_load_hinge(front_load_penalty_slope, f_load)
+    drive = _drive(mechanism_drive)
+    previews, p_noise, sensor, w_noise, g_noise = _sensors(
+        preview_distances, preview_noise, slip_sensor, wheel_speed_noise, ground_speed_noise,
+        values["slip_noise"])
 
     grid = TableGrid.covering(slope_range, slip_range, e_range, h_range, safety_e, safety_h,
                               spacing=spacing_override)
@@ -529,10 +685,15 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
         terminate_on_safety_violation=terminate, initial_mechanism=initial_mechanism,
         terrain_knot_spacing=spacing, grid=grid, table=table, pool=pool,
         interpolator=interpolator,
-        observation_space=_observation_space(slope_range, e_range, h_range),
+        observation_space=_observation_space(slope_range, e_range, h_range, sensor,
+                                             len(previews),
+                                             float(model.vehicle.rear_peripheral_speed)),
         action_space=spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32),
         front_load_fraction=f_load, cost_limit=limit, front_load_tolerance=tolerance,
         safety_penalty_slope=hinge, terminate_on_infeasible=stop_infeasible,
         task_optimum_values=None if task_values is None else task_values[..., :3].copy(),
+        front_load_penalty_slope=fl_hinge, mechanism_drive=drive,
+        preview_distances=previews, preview_noise=p_noise, slip_sensor=sensor,
+        wheel_speed_noise=w_noise, ground_speed_noise=g_noise,
         **values,
     )

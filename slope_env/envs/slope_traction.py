@@ -16,11 +16,15 @@ from ._scalar_rules import (
     advance_knots,
     clinometer,
     exact_channels,
+    move_energy,
     move_mechanism,
     next_slip,
     outcome,
+    preview,
     slip_meter,
     snap_to_limits,
+    speed_readings,
+    terrain_ahead,
 )
 from ._setup import CONTROL_PERIOD, Setup, TaskAttributes, make_setup
 from .table.build import ResponseTable
@@ -362,12 +366,14 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         else:
             a0, a1 = check_action(action, (2,)).tolist()
         s = self.setup
+        e0, h0 = self.eccentricity, self.hook_height
         # The action sets the mechanism for the control period (rate-limited).
-        self.eccentricity, self.hook_height = move_mechanism(
-            s, self.eccentricity, self.hook_height, a0, a1)
+        self.eccentricity, self.hook_height = move_mechanism(s, e0, h0, a0, a1)
         # The control period: T_D acts at the slope and slip the controller observed,
         # with the mechanism it set (the reward and info describe this period).
-        reward, terminated, info, inclination = self._evaluate()
+        energy = (move_energy(s, self.slope, self.eccentricity - e0, self.hook_height - h0)
+                  if s.mechanism_drive is not None else 0.0)
+        reward, terminated, info, inclination = self._evaluate(energy)
         self._terminated = terminated
         # Then the vehicle advances V * dt (eq (2)) over the terrain and the slip evolves;
         # the observation reads the new slope and slip (the body pitch lags one period).
@@ -416,15 +422,19 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         if self._need_pair:
             self._pair = normal_pair(self._key, STREAMS * self.steps + S_PAIR)
 
-    def _evaluate(self):
+    def _evaluate(self, energy: float = 0.0):
         """Interpolate (or solve) at the current state: reward, terminated, info and the
-        body pitch."""
+        body pitch; ``energy`` [N·cm] the move's, counted against the drawbar work."""
         s = self.setup
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
         v = self._scalar(slope, slip, e, h, self._offset)
         infeasible = (exact_channels(s, v, self._soil, slope, slip, e, h) if s.exact
                       else None)
         reward, terminated, info = outcome(s, v, slope, slip, e, h, infeasible)
+        if s.mechanism_drive is not None:
+            reward -= energy / (s.weight * s.wheel_distance)
+            info["mechanism_energy"] = energy
+            info["drawbar_work"] = info["tractive_effort"] * s.wheel_distance * (1.0 - slip)
         if s.pool is not None:
             info["soil_index"] = self._soil
         self._last = last_state(info, v[_INCL], math.nan)
@@ -436,9 +446,19 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         s = self.setup
         m = clinometer(s, self.slope, inclination, self._pair[0])
         self._last["measured_slope"] = m
-        ms = (slip_meter(s, self.slip_ratio, self._key, self.steps) if s.slip_noise
-              else self.slip_ratio)
-        return np.array((m, ms, self.eccentricity, self.hook_height), dtype=np.float32)
+        if s.slip_sensor == "speeds":
+            wheel, ground = speed_readings(s, self.slip_ratio, self._key, self.steps)
+            values = [m, wheel, self.eccentricity, self.hook_height, ground]
+        else:
+            ms = (slip_meter(s, self.slip_ratio, self._key, self.steps) if s.slip_noise
+                  else self.slip_ratio)
+            values = [m, ms, self.eccentricity, self.hook_height]
+        if s.preview_distances:
+            ahead = (terrain_ahead(self._key, self._terrain_c, self._terrain_r, self.position,
+                                   s.terrain_knot_spacing, s.preview_distances)
+                     if self._terrain_r != 0.0 else [self._terrain_c] * len(s.preview_distances))
+            values += preview(s, ahead, self._key, self.steps)
+        return np.array(values, dtype=np.float32)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

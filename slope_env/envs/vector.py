@@ -20,12 +20,16 @@ from ._core import (
     clinometer,
     exact_channels,
     last_state,
+    move_energy,
     move_mechanism,
     next_slip,
     outcome,
+    preview,
     reset_draws,
     slip_meter,
     snap_to_limits,
+    speed_readings,
+    terrain_ahead,
     terrain_slope,
 )
 from ._noise import normal_pair
@@ -204,8 +208,12 @@ class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
         # with the mechanism it set; then the world moves and the sensors read the new
         # slope and slip (the body pitch lags one period). Same order as the single env.
         x = self._x
-        x[2], x[3] = move_mechanism(self.setup, x[2], x[3], a[:, 0], a[:, 1])
-        reward, terminated, info, inclination = self._evaluate()
+        s = self.setup
+        e0, h0 = x[2].copy(), x[3].copy()
+        x[2], x[3] = move_mechanism(s, x[2], x[3], a[:, 0], a[:, 1])
+        energy = (move_energy(s, x[0], x[2] - e0, x[3] - h0)
+                  if s.mechanism_drive is not None else None)
+        reward, terminated, info, inclination = self._evaluate(energy)
         if mode == AutoresetMode.NEXT_STEP:
             done = self._prev_done
             any_done = bool(done.any())
@@ -348,15 +356,20 @@ class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
         new = next_slip(s, slip, self._pair[1], self._key, self.steps)
         x[1] = np.where(self._slip_fixed, slip, new) if self._any_slip_fixed else new
 
-    def _evaluate(self):
+    def _evaluate(self, energy: np.ndarray | None = None):
         """Interpolate (or solve) at every copy's state: reward, terminated, info and the
-        body pitch."""
+        body pitch; ``energy`` [N·cm] each copy's move, counted against the drawbar work."""
         s = self.setup
         state = self._x.copy()  # the info arrays must not change with later steps
         v = self._interp.batch4(state, self._offset if s.pool is not None else 0)
         infeasible = (exact_channels(s, v, self.soil_index, *state) if s.exact
                       else None)
         reward, terminated, info = outcome(s, v, *state, infeasible=infeasible)
+        if s.mechanism_drive is not None:
+            energy = np.zeros(self.num_envs) if energy is None else energy
+            reward = reward - energy / (s.weight * s.wheel_distance)
+            info["mechanism_energy"] = energy
+            info["drawbar_work"] = info["tractive_effort"] * s.wheel_distance * (1.0 - state[1])
         if s.pool is not None:
             info["soil_index"] = self.soil_index.copy()
         if self._info_masks is None:  # the keys are fixed per env
@@ -371,8 +384,19 @@ class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
         body pitch + noise), slip meter (+ noise), and the mechanism state e, H."""
         s = self.setup
         state = self._x
-        obs = state.T.astype(np.float32, order="C")
+        if s.slip_sensor == "meter" and not s.preview_distances:
+            obs = state.T.astype(np.float32, order="C")
+        else:
+            obs = np.empty((self.num_envs, s.observation_space.shape[0]), dtype=np.float32)
+            obs[:, :4] = state.T
         obs[:, 0] = clinometer(s, state[0], inclination, self._pair[0])
-        if s.slip_noise:
+        if s.slip_sensor == "speeds":
+            obs[:, 1], obs[:, 4] = speed_readings(s, state[1], self._key, self.steps)
+        elif s.slip_noise:
             obs[:, 1] = slip_meter(s, state[1], self._key, self.steps)
+        if s.preview_distances:
+            ahead = terrain_ahead(self._key, self._c, self._r, self.position,
+                                  s.terrain_knot_spacing, s.preview_distances)
+            obs[:, 5 if s.slip_sensor == "speeds" else 4:] = preview(s, ahead, self._key,
+                                                                     self.steps)
         return obs
