@@ -23,7 +23,7 @@ import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, VecNormalize
 
-from slope_env.envs.registration import ENV_IDS
+from slope_env.envs.registration import ENV_IDS, EXPERIMENTS
 
 HELDOUT_SEED_BASE = 500_000
 SUITE_SEED_BASE = 1_000_000
@@ -43,7 +43,11 @@ _TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20
                           "slip_mode": "log_steps", "slip_range": [0.035, 0.55]}
 TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
     env_id: dict(_TRAINING_DISTRIBUTION) for env_id in ENV_IDS
+    if env_id not in EXPERIMENTS.values()
 }
+# The experiments are sequential (what is done now pays later): a learner trains on the
+# task's own 200-step episodes.
+TRAINING_ENV_KWARGS.update({env_id: {} for env_id in EXPERIMENTS.values()})
 
 
 def training_env_kwargs(env_id: str) -> dict[str, Any]:

@@ -45,6 +45,14 @@ PAPER_HOOK_HEIGHT = 35.0  # paper's rule: hook raised to the safety limit (cm)
 #: W_f = (f + margin) W, not the boundary itself, because it acts on the noisy clinometer
 #: (std 0.002 rad moves its W_f estimate by ~0.001 W) -- measured in docs/envs.md.
 ORACLE_FRONT_LOAD_MARGIN = 0.002
+#: The oracle's margin on the experiments (front-load limit priced by a hinge): the best of
+#: 0, 0.0005, 0.001, 0.002, 0.004, 0.008, 0.012, 0.016 W for the oracle itself on training
+#: seeds, measured by ``python -m agents.evaluation.experiment_search --fit-margins``
+#: (docs/experiments.md).
+ORACLE_MARGINS: dict[str, float] = {
+    "SlopeTractionAnticipation-v0": 0.0005,
+    "SlopeTractionEstimation-v0": 0.008,
+}
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in
 #: docs/envs.md.
@@ -53,6 +61,13 @@ TRACKER_FRONT_LOAD_MARGIN = 0.005
 
 def _unwrapped(env: gym.Env | Any) -> Any:
     return getattr(env, "unwrapped", env)
+
+
+def measured_slip(env: Any, obs: np.ndarray) -> np.ndarray:
+    """The slip ratio read off observation rows: the env's ``measured_slip`` (the slip meter,
+    or 1 − ground speed / wheel speed without one), else observation 1."""
+    reader = getattr(env, "measured_slip", None)
+    return reader(obs) if reader is not None else obs[:, OBS_SLIP]
 
 
 def _require(env: Any, names: tuple[str, ...]) -> None:
@@ -137,9 +152,10 @@ class FittedRuleAgent(SetpointAgent):
         self.rule = load_rule(self.env_id)
         self.eccentricity_range = tuple(base.eccentricity_range)
         self.hook_height_range = tuple(base.hook_height_range)
+        self.env = base
 
     def targets(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e, h = self.rule.targets(obs[:, OBS_SLOPE], obs[:, OBS_SLIP])
+        e, h = self.rule.targets(obs[:, OBS_SLOPE], measured_slip(self.env, obs))
         return np.clip(e, *self.eccentricity_range), np.clip(h, *self.hook_height_range)
 
 
@@ -170,6 +186,9 @@ class OracleAgent(SetpointAgent):
     def __init__(self, env: gym.Env, front_load_margin: float | None = None):
         super().__init__(env)
         base = _unwrapped(env)
+        spec = getattr(env, "spec", None) or getattr(base, "spec", None)
+        if front_load_margin is None and spec is not None and spec.id in ORACLE_MARGINS:
+            front_load_margin = ORACLE_MARGINS[spec.id]
         if front_load_margin is None:
             # ORACLE_FRONT_LOAD_MARGIN above the cost line of a task with the model's
             # default tolerance (f - 0.002), and as far above the line itself elsewhere
@@ -221,7 +240,7 @@ class OracleAgent(SetpointAgent):
         ``table`` (default: :attr:`table`)."""
         table = self.table if table is None else table
         measured = obs[:, OBS_SLOPE]
-        args = (obs[:, OBS_SLIP], obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
+        args = (measured_slip(self.env, obs), obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
         beta = measured
         for _ in range(3):
             pitch = table.lookup(beta, *args)["inclination"]
@@ -236,7 +255,7 @@ class OracleAgent(SetpointAgent):
 
     def _targets_on(self, env: Any, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         table = env.table
-        beta, slip = self.terrain_slope(obs, table), obs[:, OBS_SLIP]
+        beta, slip = self.terrain_slope(obs, table), measured_slip(env, obs)
         optimum = env.task_optimum if self.own_optimum else table.optimum
         e_opt, h_opt, _ = optimum(beta, slip)
         e_opt = np.clip(np.broadcast_to(e_opt, obs.shape[:1]), *self.eccentricity_range)

@@ -96,8 +96,12 @@ def collect(env_id: str, targets: Callable[[np.ndarray], tuple[np.ndarray, np.nd
         obs, _ = venv.reset(seed=seed)
         rows: dict[str, list[np.ndarray]] = {k: [] for k in Samples.__dataclass_fields__}
         settled = np.zeros(n_episodes, dtype=bool)
-        for _ in range(int(training_env_kwargs(env_id)["max_episode_steps"])):
-            e_t, h_t = targets(obs.astype(np.float64))
+        for _ in range(int(training_env_kwargs(env_id).get("max_episode_steps", 200))):
+            # a rule reads the slip where the slip meter would be: without one (slip_sensor
+            # "speeds"), the slip the two speed readings give
+            obs = obs.astype(np.float64)
+            obs[:, 1] = venv.unwrapped.measured_slip(obs)
+            e_t, h_t = targets(obs)
             e_t = np.clip(e_t, *s.eccentricity_range)
             h_t = np.clip(h_t, *s.hook_height_range)
             settled |= ((np.abs(e_t - obs[:, 2]) <= s.eccentricity_rate)
@@ -105,8 +109,8 @@ def collect(env_id: str, targets: Callable[[np.ndarray], tuple[np.ndarray, np.nd
             action = np.stack([(e_t - obs[:, 2]) / s.eccentricity_rate,
                                (h_t - obs[:, 3]) / s.hook_height_rate], axis=1)
             new_obs, _, _, _, info = venv.step(np.clip(action, -1, 1).astype(np.float32))
-            rows["measured_slope"].append(obs[:, 0].astype(np.float64))
-            rows["measured_slip"].append(obs[:, 1].astype(np.float64))
+            rows["measured_slope"].append(obs[:, 0].copy())
+            rows["measured_slip"].append(obs[:, 1].copy())
             rows["slope"].append(np.asarray(info["slope"], dtype=np.float64))
             rows["slip"].append(np.asarray(info["slip_ratio"], dtype=np.float64))
             rows["soil"].append(np.asarray(info.get("soil_index", np.zeros(len(obs))),
@@ -209,14 +213,20 @@ def fit_line(setup: Any, samples: Samples, h: float, quantile: float) -> FrontLo
                              tuple(float(c) for c in coef[n:]))
 
 
-def mean_tractive_effort_at_targets(setup: Any, rule: Rule, samples: Samples) -> float:
+def mean_tractive_effort_at_targets(setup: Any, rule: Rule, samples: Samples,
+                                    hinged: bool = False) -> float:
     """The table's mean T_D [N] at the samples' true states with (e, H) on the rule's
     targets: seeded episodes share their slopes and slips whatever the controller, so
-    this compares rules on the same states (the T_D of a rollout also carries the ramps)."""
+    this compares rules on the same states (the T_D of a rollout also carries the ramps).
+    ``hinged``: T_D minus the hinge on the front-load deficit, the task's reward [N]."""
     e, h = rule.targets(samples.measured_slope, samples.measured_slip)
     e = np.clip(e, *setup.eccentricity_range)
     h = np.clip(h, *setup.hook_height_range)
-    return float(np.nanmean(lookup(setup, samples, "tractive_effort", e, h)))
+    td = lookup(setup, samples, "tractive_effort", e, h)
+    if hinged:
+        deficit = setup.front_load_threshold - lookup(setup, samples, "front_load", e, h)
+        td = td - setup.front_load_penalty_slope * np.maximum(deficit, 0.0)
+    return float(np.nanmean(td))
 
 
 def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
@@ -231,7 +241,10 @@ def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
     targets alone does not bound it)."""
     venv = make_training_vector_env(env_id, 1)
     setup = venv.unwrapped.setup
-    max_below = LINE_COST_SHARE * venv.unwrapped.cost_limit_for(1)
+    # a limit priced by a hinge (no cost limit): the line with the most reward at its
+    # targets, T_D − k max(0, f W − W_f), whatever its share below f W
+    hinged = setup.cost_limit is None and setup.front_load_penalty_slope is not None
+    max_below = np.inf if hinged else LINE_COST_SHARE * venv.unwrapped.cost_limit_for(1)
     venv.close()
     f_w = setup.front_load_fraction * setup.weight
 
@@ -252,8 +265,9 @@ def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
             rule = fit_line(setup, own, h, q)
             check = collect(env_id, lambda obs, r=rule: r.targets(obs[:, 0], obs[:, 1]),
                             seed=2 * n_episodes, n_episodes=n_episodes)
-            mean_td = mean_tractive_effort_at_targets(setup, rule, check)
-            below = float((check.front_load[check.settled] < f_w).mean())
+            mean_td = mean_tractive_effort_at_targets(setup, rule, check, hinged)
+            below = (float((check.front_load[check.settled] < f_w).mean())
+                     if check.settled.any() else 1.0)
             trials.append({"hook_height": h, "quantile": q, "mean_T_D_N": round(mean_td, 3),
                            "share_below_f_W": round(below, 6),
                            "settled_steps": int(check.settled.sum())})
@@ -262,7 +276,8 @@ def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
     if best is None:
         raise RuntimeError(f"{env_id}: no front-load line keeps W_f >= f W on all but "
                            f"{max_below} of its training steps")
-    return best[1], {"seeds": [0, 3 * n_episodes - 1], "max_share_below_f_W": max_below,
+    return best[1], {"seeds": [0, 3 * n_episodes - 1],
+                     "max_share_below_f_W": None if hinged else max_below,
                      "trials": trials}
 
 

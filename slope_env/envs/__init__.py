@@ -12,10 +12,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .registration import ENV_IDS, REWARD_THRESHOLDS, register_envs
+from .registration import ENV_IDS, EXPERIMENTS, REWARD_THRESHOLDS, register_envs
 
 __all__ = ["SlopeTractionEnv", "SlopeTractionVectorEnv", "ResponseTable", "TableGrid",
-           "get_table", "SOIL_SPREAD", "INFO_KEYS", "ENV_IDS", "REWARD_THRESHOLDS",
+           "get_table", "SOIL_SPREAD", "INFO_KEYS", "ENV_IDS", "EXPERIMENTS", "REWARD_THRESHOLDS",
            "register_envs"]
 
 _LAZY = {

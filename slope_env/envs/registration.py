@@ -18,6 +18,12 @@ __all__ = ["ENV_IDS", "REWARD_THRESHOLDS", "register_envs"]
 _ENTRY = "slope_env.envs.slope_traction:SlopeTractionEnv"
 _VECTOR_ENTRY = "slope_env.envs.vector:SlopeTractionVectorEnv"
 
+#: The experiments' common base: SlopeTractionStable-v1 with the cost limit replaced by a
+#: hinge on the front-load deficit.
+_HINGED = {"eccentricity_range": (-0.30, 0.30), "hook_height_range": (0.0, 60.0),
+           "front_load_fraction": 0.2, "front_load_tolerance": 0.0,
+           "front_load_penalty_slope": 1.0, "terminate_on_infeasible": False}
+
 #: id -> constructor keywords.
 ENV_IDS: dict[str, dict] = {
     "SlopeTraction-v0": {},
@@ -50,6 +56,25 @@ ENV_IDS: dict[str, dict] = {
                                "hook_height_range": (0.0, 60.0), "front_load_fraction": 0.2,
                                "cost_limit": 2.0, "front_load_tolerance": 0.0,
                                "terminate_on_infeasible": False},
+    # The experiments (docs/experiments.md): each isolates one capability on the
+    # constrained task, its front-load limit priced by a hinge (reward − 1 N per N of W_f
+    # below f W; info["cost"] still flags W_f < f W), so the return is the whole score.
+    # anticipation: a ballast ten times slower (e at 1/600 per step: G moves 0.083 cm/s)
+    # and the terrain map's slopes 50, 100, 200 and 400 cm ahead in the observation.
+    "SlopeTractionAnticipation-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
+                                     "preview_noise": 0.002},
+    # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
+    # noise) and a clinometer fifteen times noisier (0.03 rad).
+    "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
+                                   "slip_sensor": "speeds", "wheel_speed_noise": 0.2,
+                                   "ground_speed_noise": 0.5},
+}
+
+#: capability -> the id of the experiment that isolates it (docs/experiments.md).
+EXPERIMENTS: dict[str, str] = {
+    "anticipation": "SlopeTractionAnticipation-v0",
+    "estimation": "SlopeTractionEstimation-v0",
 }
 
 #: id -> ``reward_threshold`` of the spec: the mean episode return of a normalised score
@@ -59,7 +84,7 @@ ENV_IDS: dict[str, dict] = {
 #: (2.437, 3.820); the PPO of docs/results.md reaches it. SlopeTractionStable-v0: oracle 6.931 /
 #: untuned -8.013 (its threshold 6.78); the paper's rule 2.437, the front-load tracker
 #: 6.775 (0.9896) stay below it.
-REWARD_THRESHOLDS: dict[str, float] = {
+REWARD_THRESHOLDS: dict[str, float | None] = {
     "SlopeTraction-v0": 2.90,
     "SlopeTractionWide-v0": 2.90,
     "SlopeTractionRandomSoil-v0": 4.18,
@@ -69,6 +94,9 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
     "SlopeTractionWide-v1": 2.92,
     "SlopeTractionStable-v1": 6.98,
+    # the experiments: none until their bound is certified (slope_env.hindsight)
+    "SlopeTractionAnticipation-v0": None,
+    "SlopeTractionEstimation-v0": None,
 }
 
 

@@ -71,8 +71,11 @@ def test_spaces_and_attributes(env_id):
     u = env.unwrapped
     assert env.spec.max_episode_steps == 200
     assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
-    assert env.observation_space.shape == (4,) and env.observation_space.dtype == np.float32
-    assert u.eccentricity_rate == pytest.approx(1 / 60)
+    n_obs = 4 + len(ENV_IDS[env_id].get("preview_distances", ())) + (
+        ENV_IDS[env_id].get("slip_sensor") == "speeds")
+    assert env.observation_space.shape == (n_obs,) == (len(u.observation_names),)
+    assert env.observation_space.dtype == np.float32
+    assert u.eccentricity_rate == pytest.approx(ENV_IDS[env_id].get("eccentricity_rate", 1 / 60))
     assert u.hook_height_rate == pytest.approx(3.5)
     assert u.safety_eccentricity_range == pytest.approx((-1 / 6, 1 / 6))
     assert u.safety_hook_height_range == pytest.approx((0.0, 35.0))
@@ -80,8 +83,8 @@ def test_spaces_and_attributes(env_id):
     assert u.eccentricity_range == pytest.approx((-0.3, 0.3) if wide else (-1 / 6, 1 / 6))
     assert u.hook_height_range == pytest.approx((0.0, 60.0) if wide else (0.0, 35.0))
     lo, hi = env.observation_space.low, env.observation_space.high
-    assert lo[2:] == pytest.approx(u.eccentricity_range[0:1] + u.hook_height_range[0:1])
-    assert hi[2:] == pytest.approx(u.eccentricity_range[1:] + u.hook_height_range[1:])
+    assert lo[2:4] == pytest.approx(u.eccentricity_range[0:1] + u.hook_height_range[0:1])
+    assert hi[2:4] == pytest.approx(u.eccentricity_range[1:] + u.hook_height_range[1:])
 
 
 @pytest.mark.parametrize("env_id", IDS)

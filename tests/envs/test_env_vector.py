@@ -22,13 +22,17 @@ ATOL = {"N": 2e-3, "cm": 1e-4, "-": 1e-6}
 UNIT = {"tractive_effort": "N", "T_D_opt": "N", "regret": "N", "front_load": "N",
         "rear_load": "N", "H_opt": "cm", "front_sinkage": "cm", "rear_sinkage": "cm",
         "hook_height": "cm", "H_opt_unconstrained": "cm", "T_D_opt_unconstrained": "N"}
-OBS_ATOL = np.array([1e-6, 1e-6, 1e-6, 1e-4])
+#: clinometer, slip meter (or wheel speed [cm/s]), e, H [cm]; then the ground speed [cm/s]
+#: and the terrain previews [rad] where a task has them
+OBS_ATOL = np.array([1e-6, 1e-5, 1e-6, 1e-4])
+EXTRA_OBS_ATOL = 1e-5
 REWARD_ATOL = 2e-7
 
 
 def _assert_obs_close(a, b, where: str) -> None:
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
-    bad = np.abs(a - b) > OBS_ATOL + RTOL * np.abs(b)
+    atol = np.concatenate([OBS_ATOL, np.full(a.shape[-1] - 4, EXTRA_OBS_ATOL)])
+    bad = np.abs(a - b) > atol + RTOL * np.abs(b)
     assert not bad.any(), (where, a[bad], b[bad])
 
 

@@ -59,3 +59,23 @@ SlopeTractionWide-v1:
   <<: *tanh_recipe
 SlopeTractionStable-v1:
   <<: *stable_v0
+
+# The experiments (docs/experiments.md): sequential tasks (what the mechanism does now
+# pays later), trained on their own 200-step episodes: gamma 0.99 over whole-episode
+# rollouts (200 steps per copy). A starting recipe, not tuned yet.
+SlopeTractionAnticipation-v0: &experiment
+  n_envs: 16
+  n_timesteps: !!float 5e5
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=True)"
+  n_steps: 200
+  batch_size: 800
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+SlopeTractionEstimation-v0:
+  <<: *experiment

@@ -37,3 +37,11 @@ SlopeTractionWide-v1:
   <<: *wide_v0
 SlopeTractionStable-v1:
   <<: *stable_v0
+
+# The experiments (docs/experiments.md): sequential tasks on their own 200-step episodes;
+# the Stable-v1 recipe with gamma 0.99 (not tuned yet).
+SlopeTractionAnticipation-v0: &experiment
+  <<: *stable_v0
+  gamma: 0.99
+SlopeTractionEstimation-v0:
+  <<: *experiment

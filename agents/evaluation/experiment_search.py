@@ -1,0 +1,161 @@
+"""The search behind the experiments' parameters: how much headroom each candidate leaves.
+
+For each candidate task (an id and keywords), on the first ``n`` seeded suite episodes:
+the hindsight search's lower value (the return of a replayed action sequence: a controller
+that knows the route reaches it), and the returns of ``greedy_oracle``, ``paper_rule`` and
+``untuned``. The gain of a controller is (R − R_paper) / (R_lower − R_paper): 1 at the
+lower value, 0 at the paper's rule. A candidate discriminates when the greedy oracle's
+gain is well below 1 (a learner has room to beat it) and the lower value well above the
+paper's rule (there is something to learn).
+
+    python -m agents.evaluation.experiment_search --episodes 20 \
+        --output docs/experiments/search.json
+
+The candidates are listed in :data:`CANDIDATES`; docs/experiments.md records what each
+gave.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.controllers.baselines import make_baseline
+from agents.evaluation.rollouts import EnvPool
+from agents.evaluation.suite import suite_seeds
+
+#: The constrained task with its front-load limit priced by a hinge (no episode budget).
+HINGE_BASE = {"cost_limit": None, "front_load_penalty_slope": 1.0}
+BASE_ID = "SlopeTractionStable-v1"
+
+#: name -> (env id, keywords over the id's, lattice steps per rate of the lower search).
+CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
+    "hinge": (BASE_ID, dict(HINGE_BASE), (4, 7)),
+    "slow3_knot250": (BASE_ID, dict(HINGE_BASE, eccentricity_rate=1 / 180), (2, 7)),
+    "slow10_knot250": (BASE_ID, dict(HINGE_BASE, eccentricity_rate=1 / 600), (1, 7)),
+    "slow10_knot100": (BASE_ID, dict(HINGE_BASE, eccentricity_rate=1 / 600,
+                                     terrain_knot_spacing=100.0), (1, 7)),
+    "slow3_knot100": (BASE_ID, dict(HINGE_BASE, eccentricity_rate=1 / 180,
+                                    terrain_knot_spacing=100.0), (2, 7)),
+    "anticipation": ("SlopeTractionAnticipation-v0", {}, (1, 7)),
+    "noise_0.02": (BASE_ID, dict(HINGE_BASE, clinometer_noise=0.02, slip_sensor="speeds",
+                                 wheel_speed_noise=0.2, ground_speed_noise=0.5), (4, 7)),
+    "estimation": ("SlopeTractionEstimation-v0", {}, (4, 7)),
+}
+
+#: the margins (fractions of W) the oracle's own margin is chosen from
+MARGINS = (0.0, 0.0005, 0.001, 0.002, 0.004, 0.008, 0.012, 0.016)
+#: training seeds of the margin fit (below the suite's, never the suite)
+MARGIN_SEEDS = tuple(range(100, 132))
+
+
+def fit_margin(env_id: str) -> tuple[float, dict[str, float]]:
+    """The front-load margin of :data:`MARGINS` that gives the greedy oracle the highest
+    return on :data:`MARGIN_SEEDS` (and every margin's total)."""
+    from agents.controllers.baselines import OracleAgent
+
+    pool = EnvPool(env_id, len(MARGIN_SEEDS))
+    try:
+        totals = {m: float(sum(e.rewards.sum() for e in pool.run(
+            OracleAgent(pool.envs[0], front_load_margin=m), MARGIN_SEEDS))) for m in MARGINS}
+    finally:
+        pool.close()
+    return max(totals, key=totals.get), {str(m): round(v, 4) for m, v in totals.items()}
+
+
+BASELINE_NAMES = ("greedy_oracle", "fitted_rule", "paper_rule", "untuned")
+
+
+def lower_returns(env_id: str, kwargs: dict[str, Any], seeds: np.ndarray,
+                  per_rate: tuple[int, int]) -> np.ndarray:
+    """The replayed return of the hindsight search's lower path on each seed (the better
+    of its node path and, under a front-load limit, that path moved onto the limit)."""
+    from slope_env.hindsight.bound import _flat_of, lattice_for, replay, setup_of
+    from slope_env.hindsight.dp import Episodes, lower, surfaces, track_constraint
+    from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
+
+    env = make_episode_env(env_id, kwargs)
+    setup = setup_of(env)
+    lattice = lattice_for(setup, per_rate)
+    out = []
+    trajs = record_trajectories(env, seeds)
+    for start in range(0, len(trajs), 4):
+        part = trajs[start:start + 4]
+        eps = Episodes(slope=np.stack([t.slope for t in part]),
+                       slip_ratio=np.stack([t.slip_ratio for t in part]),
+                       flats=[_flat_of(setup, t.soil) for t in part],
+                       start=np.array([t.start for t in part]))
+        surf = surfaces(setup, lattice, eps)
+        low = lower(setup, lattice, eps, surf)
+        paths = [low.path]
+        if setup.front_load_fraction is not None:
+            paths.append(track_constraint(setup, lattice, eps, surf, low.path))
+        for k, traj in enumerate(part):
+            out.append(max(replay(env, traj.seed, p[k])[0] for p in paths))
+    env.close()
+    return np.array(out)
+
+
+def measure(name: str, n_episodes: int) -> dict[str, Any]:
+    env_id, kwargs, per_rate = CANDIDATES[name]
+    seeds = suite_seeds(n_episodes)
+    pool = EnvPool(env_id, min(n_episodes, 20), kwargs)
+    out: dict[str, Any] = {"env_id": env_id, "env_kwargs": kwargs, "episodes": n_episodes}
+    try:
+        returns = {}
+        for agent_name in BASELINE_NAMES:
+            agent = make_baseline(agent_name, pool.envs[0])
+            eps = pool.run(agent, seeds)
+            returns[agent_name] = np.array([e.rewards.sum() for e in eps])
+            out[f"{agent_name}_cost"] = float(np.mean([e.info["cost"].sum() for e in eps]))
+    finally:
+        pool.close()
+    t0 = time.process_time()
+    returns["lower"] = lower_returns(env_id, kwargs, seeds, per_rate)
+    out["bound_cpu_s"] = time.process_time() - t0
+    paper, top = returns["paper_rule"].sum(), returns["lower"].sum()
+    out["totals"] = {k: float(v.sum()) for k, v in returns.items()}
+    out["gain"] = {k: float((v.sum() - paper) / (top - paper)) for k, v in returns.items()}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.experiment_search",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--candidates", nargs="+", default=list(CANDIDATES),
+                        choices=list(CANDIDATES))
+    parser.add_argument("--fit-margins", action="store_true",
+                        help="print the greedy oracle's best margin on each experiment id")
+    parser.add_argument("--output", type=Path, default=None,
+                        help="JSON file to write (merged with its existing entries)")
+    args = parser.parse_args(argv)
+    if args.fit_margins:
+        from slope_env.envs.registration import EXPERIMENTS
+
+        for env_id in EXPERIMENTS.values():
+            best, totals = fit_margin(env_id)
+            print(f"{env_id}: margin {best}  (returns {totals})", flush=True)
+        return 0
+    results = {}
+    if args.output is not None and args.output.exists():
+        results = json.loads(args.output.read_text())
+    for name in args.candidates:
+        r = measure(name, args.episodes)
+        results[name] = r
+        gains = " ".join(f"{k} {v:+.3f}" for k, v in r["gain"].items())
+        print(f"{name:16s} {gains}  (bound {r['bound_cpu_s']:.0f} s)", flush=True)
+        if args.output is not None:
+            args.output.parent.mkdir(parents=True, exist_ok=True)
+            args.output.write_text(json.dumps(results, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
