@@ -84,7 +84,7 @@ EXPERIMENTS: dict[str, str] = {
 #: (2.437, 3.820); the PPO of docs/results.md reaches it. SlopeTractionStable-v0: oracle 6.931 /
 #: untuned -8.013 (its threshold 6.78); the paper's rule 2.437, the front-load tracker
 #: 6.775 (0.9896) stay below it.
-REWARD_THRESHOLDS: dict[str, float | None] = {
+REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTraction-v0": 2.90,
     "SlopeTractionWide-v0": 2.90,
     "SlopeTractionRandomSoil-v0": 4.18,
@@ -94,9 +94,11 @@ REWARD_THRESHOLDS: dict[str, float | None] = {
     # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
     "SlopeTractionWide-v1": 2.92,
     "SlopeTractionStable-v1": 6.98,
-    # the experiments: none until their bound is certified (slope_env.hindsight)
-    "SlopeTractionAnticipation-v0": None,
-    "SlopeTractionEstimation-v0": None,
+    # the experiments: 0.99 of the way from the untuned vehicle (-8.013) to the hindsight
+    # search's replayed lower value on the 100-episode suite (2.654 and 7.093 mean
+    # returns, measured 2026-12-20; docs/experiments.md)
+    "SlopeTractionAnticipation-v0": 2.55,
+    "SlopeTractionEstimation-v0": 6.94,
 }
 
 
