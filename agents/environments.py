@@ -45,9 +45,13 @@ TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
     env_id: dict(_TRAINING_DISTRIBUTION) for env_id in ENV_IDS
     if env_id not in EXPERIMENTS.values()
 }
-# The experiments are sequential (what is done now pays later): a learner trains on the
+# The sequential experiments (what is done now pays later): a learner trains on the
 # task's own 200-step episodes.
 TRAINING_ENV_KWARGS.update({env_id: {} for env_id in EXPERIMENTS.values()})
+# Generalisation: the random-soil task's training distribution on its training soils (pool
+# seed 0, SlopeTractionRandomSoil-v0's); the id as registered draws the held-out pool.
+TRAINING_ENV_KWARGS[EXPERIMENTS["generalisation"]] = dict(_TRAINING_DISTRIBUTION,
+                                                          soil_pool_seed=0)
 
 
 def training_env_kwargs(env_id: str) -> dict[str, Any]:

@@ -119,6 +119,22 @@ rules:
       - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 140.768, share_below_f_W: 0.0, settled_steps: 48163}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionHeldOutSoil-v0:
+    form: hook_switch
+    eccentricity: 0.16666666666666666
+    hook_height_high: 35.0
+    hook_height_low: 0.0
+    switch_slope: [-0.058232703338122804, 1.784037010045776, -6.018353975155475, 7.915988302523078, -3.7195289966005625]
+    fit:
+      seeds: [0, 8191]
+      samples_per_round: 81920
+      episodes_per_round: 4096
+      env_kwargs:
+        initial_mechanism: random
+        max_episode_steps: 20
+        slip_mode: log_steps
+        slip_range: [0.035, 0.55]
+        soil_pool_seed: 0
   SlopeTractionRandomSoil-v0:
     form: hook_switch
     eccentricity: 0.16666666666666666

@@ -69,12 +69,17 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
                                    "slip_sensor": "speeds", "wheel_speed_noise": 0.2,
                                    "ground_speed_noise": 0.5},
+    # generalisation: the random-soil task on a second pool of eight soils (pool seed 1),
+    # drawn like the first; learners train on the first (pool seed 0, the training
+    # keywords of agents.environments) and are scored on these.
+    "SlopeTractionHeldOutSoil-v0": {"random_soil": True, "soil_pool_seed": 1},
 }
 
 #: capability -> the id of the experiment that isolates it (docs/experiments.md).
 EXPERIMENTS: dict[str, str] = {
     "anticipation": "SlopeTractionAnticipation-v0",
     "estimation": "SlopeTractionEstimation-v0",
+    "generalisation": "SlopeTractionHeldOutSoil-v0",
 }
 
 #: id -> ``reward_threshold`` of the spec: the mean episode return of a normalised score
@@ -94,11 +99,14 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
     "SlopeTractionWide-v1": 2.92,
     "SlopeTractionStable-v1": 6.98,
-    # the experiments: 0.99 of the way from the untuned vehicle (-8.013) to the hindsight
+    # the sequential experiments: 0.99 of the way from the untuned vehicle (-8.013) to the hindsight
     # search's replayed lower value on the 100-episode suite (2.654 and 7.093 mean
     # returns, measured 2026-12-20; docs/experiments.md)
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
+    # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
+    # 3.0266, upper 3.0272, untuned -8.054 mean returns, measured 2026-12-20)
+    "SlopeTractionHeldOutSoil-v0": 2.92,
 }
 
 

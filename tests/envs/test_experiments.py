@@ -173,3 +173,17 @@ def test_the_hinge_prices_the_front_load_deficit():
 def test_bad_experiment_keywords_are_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SlopeTractionEnv(**kwargs)
+
+
+def test_generalisation_trains_on_one_pool_and_is_scored_on_another():
+    from agents.environments import training_env_kwargs
+
+    held_out = slope_env.EXPERIMENTS["generalisation"]
+    train_kwargs = training_env_kwargs(held_out)
+    assert train_kwargs["soil_pool_seed"] == 0
+    scored = gym.make(held_out).unwrapped.setup.pool
+    trained = gym.make(held_out, **train_kwargs).unwrapped.setup.pool
+    assert len(scored) == len(trained) == 8
+    # the same distribution, no soil in common
+    soils = {(s[0].k_c, s[0].n, s[1].k_c) for s in trained.soils}
+    assert not soils & {(s[0].k_c, s[0].n, s[1].k_c) for s in scored.soils}

@@ -45,7 +45,7 @@ SlopeTractionWide-v0: &tanh_recipe
   gamma: 0.2
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-SlopeTractionRandomSoil-v0:
+SlopeTractionRandomSoil-v0: &random_soil
   <<: *tanh_recipe
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
@@ -79,3 +79,6 @@ SlopeTractionAnticipation-v0: &experiment
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 SlopeTractionEstimation-v0:
   <<: *experiment
+# generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
+SlopeTractionHeldOutSoil-v0:
+  <<: *random_soil

@@ -22,7 +22,7 @@ SlopeTraction-v0: &slope_traction
 SlopeTractionWide-v0: &wide_v0
   <<: *slope_traction
 
-SlopeTractionRandomSoil-v0:
+SlopeTractionRandomSoil-v0: &random_soil
   <<: *slope_traction
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
@@ -44,3 +44,6 @@ SlopeTractionAnticipation-v0: &experiment
   gamma: 0.99
 SlopeTractionEstimation-v0:
   <<: *experiment
+# generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
+SlopeTractionHeldOutSoil-v0:
+  <<: *random_soil
