@@ -95,6 +95,15 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     meter reads i_rd plus noise of std `slip_noise`, within
     [0, 1]. e and H are the mechanism's own positions (exact).
 
+    The experiments add entries (`env.observation_names` lists them; 0, 2 and 3 keep
+    their meaning on every id): with `slip_sensor="speeds"` there is no slip meter,
+    entry 1 is the wheel-speed reading R_r ω_r [cm/s] and entry 4 the ground-speed
+    reading R_r ω_r (1 − i_rd) [cm/s], each with Gaussian noise (`wheel_speed_noise`,
+    `ground_speed_noise`), within [0, 2 R_r ω_r]; with `preview_distances` the last
+    entries are the terrain map's slopes [rad] that far ahead of the vehicle [cm], with
+    noise `preview_noise`, within the clinometer's range. `env.measured_slip(obs)` is
+    the one-reading slip either way.
+
     ## Rewards
 
     r = T_D / W per step: the effective tractive effort of eq (5) [N] over the control
@@ -221,6 +230,17 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     | `front_load_tolerance` | 0.002 | W_f costs below (f − this)·W [fraction of W] |
     | `safety_penalty_slope` | `None` | hinge outside the box: (N per unit e, N per cm) |
     | `terminate_on_infeasible` | `True` | end the episode where the vehicle cannot run |
+    | `front_load_penalty_slope` | `None` | k: r − k · max(0, f W − W_f) / W (needs f) |
+    | `mechanism_drive` | `None` | a `MechanismDrive` (or its fields): moves cost energy |
+    | `preview_distances` | `()` | terrain-map readings this far ahead [cm] (≤ 16) |
+    | `preview_noise` | 0.0 | std of the terrain map's error [rad] |
+    | `slip_sensor` | `"meter"` | `"meter"` or `"speeds"` (wheel- and ground-speed readings) |
+    | `wheel_speed_noise`, `ground_speed_noise` | 0.0 | their noise std [cm/s] |
+
+    With `mechanism_drive` the reward is the drawbar work less the move's energy per
+    wheel travel, r = (T_D (1 − i_rd) s_0 − E_move) / (W s_0) (s_0 = R_r ω_r Δt; the
+    hinge, where set, subtracted as above), and `info` adds `mechanism_energy` E_move
+    and `drawbar_work` T_D s_0 (1 − i_rd) [N·cm] (`slope_env.model.mechanism_drive`).
 
     `SlopeTractionStable-v0` sets `front_load_fraction=0.2` and `cost_limit=2.0`;
     `env.cost_limit_for(n)` scales the limit to n-step episodes (2.0 → 0.2 for 20).
@@ -235,7 +255,9 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     `safety_penalty_slope=(5880, 20)`: T_D − 5880 N per unit of e and 20 N per cm of H
     beyond the box, and `terminate_on_infeasible=False`) and `SlopeTractionStable-v1`
     (the constrained task with the cost at W_f < f·W itself, `front_load_tolerance=0`,
-    and `terminate_on_infeasible=False`). In a spawned worker (Ray, TorchRL,
+    and `terminate_on_infeasible=False`); the experiments `SlopeTractionAnticipation-v0`,
+    `SlopeTractionEstimation-v0`, `SlopeTractionHeldOutSoil-v0` (`slope_env.EXPERIMENTS`,
+    docs/experiments.md). In a spawned worker (Ray, TorchRL,
     `AsyncVectorEnv(context="spawn")`) use `"slope_env:SlopeTraction-v0"`, which
     imports the package before looking the id up.
 
