@@ -43,11 +43,11 @@ _TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20
                           "slip_mode": "log_steps", "slip_range": [0.035, 0.55]}
 TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
     env_id: dict(_TRAINING_DISTRIBUTION) for env_id in ENV_IDS
-    if env_id not in EXPERIMENTS.values()
 }
 # The sequential experiments (what is done now pays later): a learner trains on the
 # task's own 200-step episodes.
 TRAINING_ENV_KWARGS.update({env_id: {} for env_id in EXPERIMENTS.values()})
+TRAINING_ENV_KWARGS["SlopeTractionAnticipationNoMap-v0"] = {}
 # Generalisation: the random-soil task's training distribution on its training soils (pool
 # seed 0, SlopeTractionRandomSoil-v0's); the id as registered draws the held-out pool.
 TRAINING_ENV_KWARGS[EXPERIMENTS["generalisation"]] = dict(_TRAINING_DISTRIBUTION,

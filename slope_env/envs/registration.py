@@ -64,6 +64,9 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionAnticipation-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
                                      "preview_distances": (50.0, 100.0, 200.0, 400.0),
                                      "preview_noise": 0.002},
+    # the anticipation experiment's control: the same task without the terrain map (what
+    # the preview is worth to a learner is the difference of the two)
+    "SlopeTractionAnticipationNoMap-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0},
     # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
     # noise) and a clinometer fifteen times noisier (0.03 rad).
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
@@ -104,6 +107,7 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # returns, measured 2026-12-20; docs/experiments.md)
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
+    "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
     # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
     # 3.0266, upper 3.0272, untuned -8.054 mean returns, measured 2026-12-20)
     "SlopeTractionHeldOutSoil-v0": 2.92,

@@ -79,6 +79,8 @@ SlopeTractionAnticipation-v0: &experiment
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 SlopeTractionEstimation-v0:
   <<: *experiment
+SlopeTractionAnticipationNoMap-v0:
+  <<: *experiment
 # generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
 SlopeTractionHeldOutSoil-v0:
   <<: *random_soil

@@ -44,6 +44,8 @@ SlopeTractionAnticipation-v0: &experiment
   gamma: 0.99
 SlopeTractionEstimation-v0:
   <<: *experiment
+SlopeTractionAnticipationNoMap-v0:
+  <<: *experiment
 # generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
 SlopeTractionHeldOutSoil-v0:
   <<: *random_soil
