@@ -23,7 +23,7 @@ import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, VecNormalize
 
-from slope_env.envs.registration import ENV_IDS
+from slope_env.envs.registration import ENV_IDS, EXPERIMENTS
 
 HELDOUT_SEED_BASE = 500_000
 SUITE_SEED_BASE = 1_000_000
@@ -44,6 +44,14 @@ _TRAINING_DISTRIBUTION = {"initial_mechanism": "random", "max_episode_steps": 20
 TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
     env_id: dict(_TRAINING_DISTRIBUTION) for env_id in ENV_IDS
 }
+# The sequential experiments (what is done now pays later): a learner trains on the
+# task's own 200-step episodes.
+TRAINING_ENV_KWARGS.update({env_id: {} for env_id in EXPERIMENTS.values()})
+TRAINING_ENV_KWARGS["SlopeTractionAnticipationNoMap-v0"] = {}
+# Generalisation: the random-soil task's training distribution on its training soils (pool
+# seed 0, SlopeTractionRandomSoil-v0's); the id as registered draws the held-out pool.
+TRAINING_ENV_KWARGS[EXPERIMENTS["generalisation"]] = dict(_TRAINING_DISTRIBUTION,
+                                                          soil_pool_seed=0)
 
 
 def training_env_kwargs(env_id: str) -> dict[str, Any]:

@@ -18,6 +18,12 @@ __all__ = ["ENV_IDS", "REWARD_THRESHOLDS", "register_envs"]
 _ENTRY = "slope_env.envs.slope_traction:SlopeTractionEnv"
 _VECTOR_ENTRY = "slope_env.envs.vector:SlopeTractionVectorEnv"
 
+#: The experiments' common base: SlopeTractionStable-v1 with the cost limit replaced by a
+#: hinge on the front-load deficit.
+_HINGED = {"eccentricity_range": (-0.30, 0.30), "hook_height_range": (0.0, 60.0),
+           "front_load_fraction": 0.2, "front_load_tolerance": 0.0,
+           "front_load_penalty_slope": 1.0, "terminate_on_infeasible": False}
+
 #: id -> constructor keywords.
 ENV_IDS: dict[str, dict] = {
     "SlopeTraction-v0": {},
@@ -50,6 +56,33 @@ ENV_IDS: dict[str, dict] = {
                                "hook_height_range": (0.0, 60.0), "front_load_fraction": 0.2,
                                "cost_limit": 2.0, "front_load_tolerance": 0.0,
                                "terminate_on_infeasible": False},
+    # The experiments (docs/experiments.md): each isolates one capability on the
+    # constrained task, its front-load limit priced by a hinge (reward − 1 N per N of W_f
+    # below f W; info["cost"] still flags W_f < f W), so the return is the whole score.
+    # anticipation: a ballast ten times slower (e at 1/600 per step: G moves 0.083 cm/s)
+    # and the terrain map's slopes 50, 100, 200 and 400 cm ahead in the observation.
+    "SlopeTractionAnticipation-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
+                                     "preview_noise": 0.002},
+    # the anticipation experiment's control: the same task without the terrain map (what
+    # the preview is worth to a learner is the difference of the two)
+    "SlopeTractionAnticipationNoMap-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0},
+    # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
+    # noise) and a clinometer fifteen times noisier (0.03 rad).
+    "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
+                                   "slip_sensor": "speeds", "wheel_speed_noise": 0.2,
+                                   "ground_speed_noise": 0.5},
+    # generalisation: the random-soil task on a second pool of eight soils (pool seed 1),
+    # drawn like the first; learners train on the first (pool seed 0, the training
+    # keywords of agents.environments) and are scored on these.
+    "SlopeTractionHeldOutSoil-v0": {"random_soil": True, "soil_pool_seed": 1},
+}
+
+#: capability -> the id of the experiment that isolates it (docs/experiments.md).
+EXPERIMENTS: dict[str, str] = {
+    "anticipation": "SlopeTractionAnticipation-v0",
+    "estimation": "SlopeTractionEstimation-v0",
+    "generalisation": "SlopeTractionHeldOutSoil-v0",
 }
 
 #: id -> ``reward_threshold`` of the spec: the mean episode return of a normalised score
@@ -69,6 +102,15 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
     "SlopeTractionWide-v1": 2.92,
     "SlopeTractionStable-v1": 6.98,
+    # the sequential experiments: 0.99 of the way from the untuned vehicle (-8.013) to the hindsight
+    # search's replayed lower value on the 100-episode suite (2.654 and 7.093 mean
+    # returns, measured 2026-12-20; docs/experiments.md)
+    "SlopeTractionAnticipation-v0": 2.55,
+    "SlopeTractionEstimation-v0": 6.94,
+    "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
+    # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
+    # 3.0266, upper 3.0272, untuned -8.054 mean returns, measured 2026-12-20)
+    "SlopeTractionHeldOutSoil-v0": 2.92,
 }
 
 

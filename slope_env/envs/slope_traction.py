@@ -16,11 +16,15 @@ from ._scalar_rules import (
     advance_knots,
     clinometer,
     exact_channels,
+    move_energy,
     move_mechanism,
     next_slip,
     outcome,
+    preview,
     slip_meter,
     snap_to_limits,
+    speed_readings,
+    terrain_ahead,
 )
 from ._setup import CONTROL_PERIOD, Setup, TaskAttributes, make_setup
 from .table.build import ResponseTable
@@ -90,6 +94,15 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     control period just finished (the sinkages lag the terrain by one period). The slip
     meter reads i_rd plus noise of std `slip_noise`, within
     [0, 1]. e and H are the mechanism's own positions (exact).
+
+    The experiments add entries (`env.observation_names` lists them; 0, 2 and 3 keep
+    their meaning on every id): with `slip_sensor="speeds"` there is no slip meter,
+    entry 1 is the wheel-speed reading R_r ω_r [cm/s] and entry 4 the ground-speed
+    reading R_r ω_r (1 − i_rd) [cm/s], each with Gaussian noise (`wheel_speed_noise`,
+    `ground_speed_noise`), within [0, 2 R_r ω_r]; with `preview_distances` the last
+    entries are the terrain map's slopes [rad] that far ahead of the vehicle [cm], with
+    noise `preview_noise`, within the clinometer's range. `env.measured_slip(obs)` is
+    the one-reading slip either way.
 
     ## Rewards
 
@@ -217,6 +230,17 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     | `front_load_tolerance` | 0.002 | W_f costs below (f − this)·W [fraction of W] |
     | `safety_penalty_slope` | `None` | hinge outside the box: (N per unit e, N per cm) |
     | `terminate_on_infeasible` | `True` | end the episode where the vehicle cannot run |
+    | `front_load_penalty_slope` | `None` | k: r − k · max(0, f W − W_f) / W (needs f) |
+    | `mechanism_drive` | `None` | a `MechanismDrive` (or its fields): moves cost energy |
+    | `preview_distances` | `()` | terrain-map readings this far ahead [cm] (≤ 16) |
+    | `preview_noise` | 0.0 | std of the terrain map's error [rad] |
+    | `slip_sensor` | `"meter"` | `"meter"` or `"speeds"` (wheel- and ground-speed readings) |
+    | `wheel_speed_noise`, `ground_speed_noise` | 0.0 | their noise std [cm/s] |
+
+    With `mechanism_drive` the reward is the drawbar work less the move's energy per
+    wheel travel, r = (T_D (1 − i_rd) s_0 − E_move) / (W s_0) (s_0 = R_r ω_r Δt; the
+    hinge, where set, subtracted as above), and `info` adds `mechanism_energy` E_move
+    and `drawbar_work` T_D s_0 (1 − i_rd) [N·cm] (`slope_env.model.mechanism_drive`).
 
     `SlopeTractionStable-v0` sets `front_load_fraction=0.2` and `cost_limit=2.0`;
     `env.cost_limit_for(n)` scales the limit to n-step episodes (2.0 → 0.2 for 20).
@@ -231,7 +255,9 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     `safety_penalty_slope=(5880, 20)`: T_D − 5880 N per unit of e and 20 N per cm of H
     beyond the box, and `terminate_on_infeasible=False`) and `SlopeTractionStable-v1`
     (the constrained task with the cost at W_f < f·W itself, `front_load_tolerance=0`,
-    and `terminate_on_infeasible=False`). In a spawned worker (Ray, TorchRL,
+    and `terminate_on_infeasible=False`); the experiments `SlopeTractionAnticipation-v0`,
+    `SlopeTractionEstimation-v0`, `SlopeTractionHeldOutSoil-v0` (`slope_env.EXPERIMENTS`,
+    docs/experiments.md). In a spawned worker (Ray, TorchRL,
     `AsyncVectorEnv(context="spawn")`) use `"slope_env:SlopeTraction-v0"`, which
     imports the package before looking the id up.
 
@@ -362,12 +388,14 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         else:
             a0, a1 = check_action(action, (2,)).tolist()
         s = self.setup
+        e0, h0 = self.eccentricity, self.hook_height
         # The action sets the mechanism for the control period (rate-limited).
-        self.eccentricity, self.hook_height = move_mechanism(
-            s, self.eccentricity, self.hook_height, a0, a1)
+        self.eccentricity, self.hook_height = move_mechanism(s, e0, h0, a0, a1)
         # The control period: T_D acts at the slope and slip the controller observed,
         # with the mechanism it set (the reward and info describe this period).
-        reward, terminated, info, inclination = self._evaluate()
+        energy = (move_energy(s, self.slope, self.eccentricity - e0, self.hook_height - h0)
+                  if s.mechanism_drive is not None else 0.0)
+        reward, terminated, info, inclination = self._evaluate(energy)
         self._terminated = terminated
         # Then the vehicle advances V * dt (eq (2)) over the terrain and the slip evolves;
         # the observation reads the new slope and slip (the body pitch lags one period).
@@ -416,15 +444,19 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         if self._need_pair:
             self._pair = normal_pair(self._key, STREAMS * self.steps + S_PAIR)
 
-    def _evaluate(self):
+    def _evaluate(self, energy: float = 0.0):
         """Interpolate (or solve) at the current state: reward, terminated, info and the
-        body pitch."""
+        body pitch; ``energy`` [N·cm] the move's, counted against the drawbar work."""
         s = self.setup
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
         v = self._scalar(slope, slip, e, h, self._offset)
         infeasible = (exact_channels(s, v, self._soil, slope, slip, e, h) if s.exact
                       else None)
         reward, terminated, info = outcome(s, v, slope, slip, e, h, infeasible)
+        if s.mechanism_drive is not None:
+            reward -= energy / (s.weight * s.wheel_distance)
+            info["mechanism_energy"] = energy
+            info["drawbar_work"] = info["tractive_effort"] * s.wheel_distance * (1.0 - slip)
         if s.pool is not None:
             info["soil_index"] = self._soil
         self._last = last_state(info, v[_INCL], math.nan)
@@ -436,9 +468,19 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         s = self.setup
         m = clinometer(s, self.slope, inclination, self._pair[0])
         self._last["measured_slope"] = m
-        ms = (slip_meter(s, self.slip_ratio, self._key, self.steps) if s.slip_noise
-              else self.slip_ratio)
-        return np.array((m, ms, self.eccentricity, self.hook_height), dtype=np.float32)
+        if s.slip_sensor == "speeds":
+            wheel, ground = speed_readings(s, self.slip_ratio, self._key, self.steps)
+            values = [m, wheel, self.eccentricity, self.hook_height, ground]
+        else:
+            ms = (slip_meter(s, self.slip_ratio, self._key, self.steps) if s.slip_noise
+                  else self.slip_ratio)
+            values = [m, ms, self.eccentricity, self.hook_height]
+        if s.preview_distances:
+            ahead = (terrain_ahead(self._key, self._terrain_c, self._terrain_r, self.position,
+                                   s.terrain_knot_spacing, s.preview_distances)
+                     if self._terrain_r != 0.0 else [self._terrain_c] * len(s.preview_distances))
+            values += preview(s, ahead, self._key, self.steps)
+        return np.array(values, dtype=np.float32)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

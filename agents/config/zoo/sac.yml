@@ -22,7 +22,7 @@ SlopeTraction-v0: &slope_traction
 SlopeTractionWide-v0: &wide_v0
   <<: *slope_traction
 
-SlopeTractionRandomSoil-v0:
+SlopeTractionRandomSoil-v0: &random_soil
   <<: *slope_traction
 
 # the constrained task (W_f >= 0.2 W): the same recipe; its cost is reported, not in the
@@ -36,3 +36,16 @@ SlopeTractionWide-v1:
   <<: *wide_v0
 SlopeTractionStable-v1:
   <<: *stable_v0
+
+# The experiments (docs/experiments.md): sequential tasks on their own 200-step episodes;
+# the Stable-v1 recipe with gamma 0.99 (not tuned yet).
+SlopeTractionAnticipation-v0: &experiment
+  <<: *stable_v0
+  gamma: 0.99
+SlopeTractionEstimation-v0:
+  <<: *experiment
+SlopeTractionAnticipationNoMap-v0:
+  <<: *experiment
+# generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
+SlopeTractionHeldOutSoil-v0:
+  <<: *random_soil
