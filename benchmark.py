@@ -19,9 +19,11 @@ import sys
 import time
 from pathlib import Path
 
-from agents.runs.files import ModelLoadError
+from agents.environments import check_env_id
+from agents.runs.files import ModelLoadError, check_output_folder
 from agents.sweep.leaderboard import write_results
-from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms, registered_tasks
+from agents.sweep.ledger import check_sweep_folder
+from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms
 from agents.sweep.ray_tune import run_sweep
 
 
@@ -30,7 +32,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--quick", action="store_true",
                    help="the quick matrix: 2 seeds, each algorithm's quick budget, 20 episodes")
     p.add_argument("--algos", nargs="+", default=None, choices=sorted(matrix_algorithms()),
-                   help="algorithms (default: " + " ".join(DEFAULT_ALGORITHMS) + "; --quick: ppo)")
+                   help="algorithms (default: " + " ".join(DEFAULT_ALGORITHMS) + ", those that\n"
+                        "run on one of the tasks; --quick: ppo)")
     p.add_argument("--tasks", nargs="+", default=None,
                    help="env ids (default: every id slope_env registers)")
     p.add_argument("--seeds", type=int, nargs="+", default=None,
@@ -52,32 +55,39 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
+def _error(exc: BaseException | str) -> int:
+    print(f"benchmark.py: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     start = time.perf_counter()
-    try:
+    out = args.output or Path("runs/benchmark") / ("quick" if args.quick else "default")
+    try:  # every argument and every file of the folder checked before Ray starts
         if args.tasks:
-            known = registered_tasks()
-            import gymnasium as gym
-
             for task in args.tasks:
-                if task not in gym.registry:
-                    raise ValueError(f"unknown task {task!r}; registered: {known}")
+                check_env_id(task, flag="--tasks")
+        if args.num_cpus is not None and args.num_cpus < 1:
+            raise ValueError(f"--num-cpus {args.num_cpus}: needs at least 1 CPU")
         matrix = Matrix.build(args.algos, args.tasks, args.seeds, args.timesteps, args.episodes,
                               quick=args.quick)
-    except ValueError as exc:
-        print(f"benchmark.py: error: {exc}", file=sys.stderr)
-        return 2
-    out = args.output or Path("runs/benchmark") / ("quick" if args.quick else "default")
+        check_output_folder(out)
+        if not args.overwrite:
+            check_sweep_folder(matrix, out)
+    except (ValueError, ModelLoadError) as exc:
+        return _error(exc)
     sweep = {"errors": []}
-    if not args.gather_only:
-        try:
+    try:
+        if not args.gather_only:
             sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
                               overwrite=args.overwrite)
-        except (ValueError, ModelLoadError) as exc:
-            print(f"benchmark.py: error: {exc}", file=sys.stderr)
-            return 2
-    written = write_results(matrix, out)
+        written = write_results(matrix, out)
+    except (ValueError, ModelLoadError) as exc:
+        return _error(exc)
+    except OSError as exc:  # a full disk: the finished trials stay in the ledger
+        return _error(f"{exc}; the finished trials are kept in the ledger (rerun once the "
+                      "problem is fixed)")
     print((out / "leaderboard.md").read_text())
     print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     if sweep["errors"]:

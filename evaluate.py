@@ -3,12 +3,14 @@
     python evaluate.py                               # the default train.py model(s) + baselines
     python evaluate.py --model path/to/model.zip     # any trained model + baselines
     python evaluate.py --baselines greedy_oracle paper_rule  # baselines only
+    python evaluate.py --quick                       # a smoke test: 20 episodes, coarse map
 
 A model is read as data, never unpickled: model.zip with the config.yml and
 vecnormalize.json of its run folder (docs/security.md). Every argument and every model is
 checked before any work; a problem is an error with exit code 2 and nothing is written.
-Writes report.json, report.md, policy_map_*.png and episode_trace.png to
-runs/ppo/<env>/eval/ (or --output) and prints the table. Logic: agents/evaluation/report.py.
+Writes report.json, report.md, policy_map_<agent>.png (every trained model and the oracle)
+and episode_trace.png to runs/<algo>/<env>/eval/ (runs/eval/<env>/ for baselines only or
+several algorithms; or --output) and prints the table. Logic: agents/evaluation/report.py.
 """
 
 from __future__ import annotations
@@ -21,7 +23,13 @@ from typing import Any
 
 from agents.config.algorithms import ALGORITHMS, DEFAULT_ALGO
 from agents.controllers.baselines import BASELINES
-from agents.environments import DEFAULT_ENV_ID, make_env, parse_env_kwargs
+from agents.environments import (
+    DEFAULT_ENV_ID,
+    check_env_id,
+    check_env_kwargs,
+    is_slope_env,
+    parse_env_kwargs,
+)
 from agents.evaluation.report import (
     Benchmark,
     acceptance_line,
@@ -31,7 +39,10 @@ from agents.evaluation.report import (
     run_benchmark,
     write_report,
 )
-from agents.runs.files import MODEL_FILE, ModelLoadError
+from agents.runs.files import MODEL_FILE, ModelLoadError, check_output_folder
+
+QUICK_EPISODES = 20
+QUICK_MAP = (5, 7)  # slopes x slips
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -44,10 +55,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="where train.py wrote its runs (default runs)")
     p.add_argument("--baselines", nargs="*", default=None, choices=sorted(BASELINES),
                    help="baselines to include (default: all)")
-    p.add_argument("--episodes", type=int, default=Benchmark.n_episodes,
-                   help="benchmark-suite episodes, >= 1 (default %(default)s)")
+    p.add_argument("--episodes", type=int, default=None,
+                   help=f"benchmark-suite episodes, >= 1 (default {Benchmark.n_episodes}; "
+                        f"--quick {QUICK_EPISODES})")
+    p.add_argument("--quick", action="store_true",
+                   help=f"a smoke test: {QUICK_EPISODES} episodes, a {QUICK_MAP[0]} x "
+                        f"{QUICK_MAP[1]} policy map; the report says it is not for citation")
     p.add_argument("--output", type=Path, default=None,
-                   help="report folder (default runs/ppo/<env>/eval)")
+                   help="report folder (default runs/<algo>/<env>/eval for the models of one\n"
+                        "algorithm, runs/eval/<env> for baselines only or several)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
                    help="env keyword arguments for the suite (default: the env as registered)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
@@ -63,22 +79,28 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def check_arguments(args: argparse.Namespace) -> dict[str, Any]:
     """Every argument checked before any work; returns the suite's env keywords."""
-    if args.episodes < 1:
+    if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes {args.episodes}: the suite needs at least 1 episode")
+    check_env_id(args.env)
+    if not is_slope_env(args.env):
+        raise ValueError(f"--env {args.env}: not a SlopeTraction env; the scores need the "
+                         "task's optimum, which only slope_env's ids have")
     env_kwargs = parse_env_kwargs(args.env_kwargs)
-    try:
-        make_env(args.env, env_kwargs).close()
-    except Exception as exc:  # gymnasium raises TypeError, ValueError or its own errors
-        given = " with --env-kwargs " + " ".join(args.env_kwargs) if args.env_kwargs else ""
-        raise ValueError(f"cannot make env {args.env!r}{given}: {exc}") from exc
-    out = args.output
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise ValueError(f"--output {out} is a file; pass a folder for the report")
-        blocking = next((p for p in out.parents if p.exists() and not p.is_dir()), None)
-        if blocking is not None:
-            raise ValueError(f"--output {out}: {blocking} is a file, not a folder")
+    check_env_kwargs(args.env, env_kwargs)
+    if args.output is not None:
+        check_output_folder(args.output)
     return env_kwargs
+
+
+def output_folder(args: argparse.Namespace, models: dict[str, Any]) -> Path:
+    """``--output``, else ``<runs>/<algo>/<env>/eval`` for the models of one algorithm and
+    ``<runs>/eval/<env>`` for baselines only or several algorithms."""
+    if args.output is not None:
+        return args.output
+    algos = {getattr(m, "algo", None) for m in models.values()}
+    if len(algos) == 1 and None not in algos:
+        return args.runs / str(algos.pop()) / args.env / "eval"
+    return args.runs / "eval" / args.env
 
 
 def model_paths(args: argparse.Namespace) -> list[Path]:
@@ -94,29 +116,38 @@ def load_agents(paths: list[Path], args: argparse.Namespace, env_kwargs: dict[st
                        algo=args.algo)
 
 
+def _error(exc: BaseException | str) -> int:
+    print(f"evaluate.py: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     start = time.perf_counter()
     try:
         env_kwargs = check_arguments(args)
     except ValueError as exc:
-        print(f"evaluate.py: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(exc)
     paths = model_paths(args)
     if not paths and args.model is None and args.baselines is None:
-        print(f"evaluate.py: error: no trained model under {args.runs}/<algo>/{args.env}/"
-              f"seed_*/{MODEL_FILE}; run `python train.py` first, pass --model, or pass "
-              "--baselines", file=sys.stderr)
-        return 2
+        return _error(f"no trained model under {args.runs}/<algo>/{args.env}/seed_*/"
+                      f"{MODEL_FILE}; run `python train.py` first, pass --model, or pass "
+                      "--baselines")
     try:  # everything is loaded and checked before anything is written
         models = load_agents(paths, args, env_kwargs)
-    except ModelLoadError as exc:
-        print(f"evaluate.py: error: {exc}", file=sys.stderr)
-        return 2
-    bench = Benchmark(env_id=args.env, n_episodes=args.episodes, env_kwargs=env_kwargs)
+        out_dir = output_folder(args, models)
+        check_output_folder(out_dir)
+    except (ModelLoadError, ValueError) as exc:
+        return _error(exc)
+    episodes = args.episodes or (QUICK_EPISODES if args.quick else Benchmark.n_episodes)
+    grid = dict(zip(("n_slopes", "n_slips"), QUICK_MAP, strict=True)) if args.quick else {}
+    bench = Benchmark(env_id=args.env, n_episodes=episodes, env_kwargs=env_kwargs,
+                      smoke_test=args.quick, **grid)
     out = run_benchmark(bench, models, args.baselines, seed=args.seed)
-    out_dir = args.output or args.runs / "ppo" / args.env / "eval"
-    written = write_report(out, out_dir)
+    try:
+        written = write_report(out, out_dir)
+    except OSError as exc:
+        return _error(exc)
     print(markdown_table(out["report"]))
     accepted = out["report"].get("acceptance", {})
     if accepted:

@@ -33,13 +33,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return config_argument_parser(__doc__).parse_args(argv)
 
 
+def _error(exc: BaseException | str) -> int:
+    print(f"train.py: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         env_kwargs = None if args.env_kwargs is None else parse_env_kwargs(args.env_kwargs)
     except ValueError as exc:
-        print(f"train.py: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(exc)
     histories = {}
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     for seed in args.seed:
@@ -54,8 +58,10 @@ def main(argv: list[str] | None = None) -> int:
             continue
         except (RunExistsError, RunLockedError, ModelLoadError, HyperparamsError,
                 ValueError) as exc:
-            print(f"train.py: error: {exc}", file=sys.stderr)
-            return 2
+            return _error(exc)
+        except OSError as exc:  # a full disk, a folder made read-only meanwhile
+            return _error(f"{exc}; every checkpoint saved before is kept (rerun with --resume "
+                          "once the problem is fixed)")
         history = load_history(run_dir)
         histories[f"seed {seed}"] = history
         last = history[-1] if history else {}
@@ -67,8 +73,11 @@ def main(argv: list[str] | None = None) -> int:
         from slope_env.atomic import atomic_write
 
         path = args.output_dir / args.algo / args.env_id / "learning_curves.png"
-        atomic_write(path, lambda tmp: plot_learning_curves(
-            histories, tmp, title=f"{args.algo.upper()} on {args.env_id}"))
+        try:
+            atomic_write(path, lambda tmp: plot_learning_curves(
+                histories, tmp, title=f"{args.algo.upper()} on {args.env_id}"))
+        except OSError as exc:
+            return _error(exc)
         print(f"learning curves: {path}")
     return 0
 

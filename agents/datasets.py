@@ -4,7 +4,7 @@
 
     python -m agents.datasets --env SlopeTraction-v0 --agent greedy_oracle --episodes 100 \\
         --dataset-id slope_env/traction/oracle-v0
-    python -m agents.datasets --model runs/SlopeTraction-v0/ppo_seed0 --episodes 100 \\
+    python -m agents.datasets --model runs/ppo/SlopeTraction-v0/seed_0 --episodes 100 \\
         --dataset-id slope_env/traction/ppo-v0
 
 Each episode is one ``reset(seed=seed + k)`` of the env as registered (plus
@@ -40,7 +40,14 @@ import gymnasium as gym
 import numpy as np
 
 from agents.controllers.baselines import BASELINES, make_baseline
-from agents.environments import DEFAULT_ENV_ID, parse_env_kwargs, register_envs
+from agents.environments import (
+    DEFAULT_ENV_ID,
+    check_env_id,
+    check_env_kwargs,
+    parse_env_kwargs,
+    register_envs,
+)
+from agents.runs.files import check_output_folder
 
 DATASET_SEED_BASE = 3_000_000
 DEFAULT_DATA_FORMAT = "hdf5"
@@ -185,11 +192,17 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.datasets_path is not None:
-        os.environ["MINARI_DATASETS_PATH"] = str(args.datasets_path.resolve())
     try:
+        check_env_id(args.env)
         env_kwargs = parse_env_kwargs(args.env_kwargs)
-        register_envs()
+        check_env_kwargs(args.env, env_kwargs)
+        if args.episodes < 1:
+            raise DatasetError(f"--episodes {args.episodes}: needs at least 1 episode")
+        if args.seed < 0:
+            raise DatasetError(f"--seed {args.seed}: needs a seed >= 0")
+        if args.datasets_path is not None:
+            check_output_folder(args.datasets_path, "--datasets-path")
+            os.environ["MINARI_DATASETS_PATH"] = str(args.datasets_path.resolve())
         env = gym.make(args.env, **env_kwargs)
         if args.model is not None:
             from agents.runs.files import ModelLoadError
@@ -208,8 +221,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                   seed=args.seed, env_kwargs=env_kwargs, algorithm_name=name,
                                   data_format=args.data_format, overwrite=args.overwrite,
                                   env=env)
-    except (DatasetError, ValueError, gym.error.Error) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (DatasetError, ValueError, OSError, gym.error.Error) as exc:
+        print(f"python -m agents.datasets: error: {' '.join(str(exc).split())}",
+              file=sys.stderr)
         return 2
     print(f"wrote {args.dataset_id}: {dataset.total_episodes} episodes, "
           f"{dataset.total_steps} steps, in {_datasets_root()}")

@@ -52,17 +52,74 @@ def training_env_kwargs(env_id: str) -> dict[str, Any]:
             for k, v in TRAINING_ENV_KWARGS.get(env_id, {}).items()}
 
 
-def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
-    """``["slip_mode=steps", "clinometer_noise=0"]`` -> dict; values are parsed as YAML."""
-    import yaml
+def parse_env_kwargs(items: list[str] | None, flag: str = "--env-kwargs") -> dict[str, Any]:
+    """``["slip_mode=steps", "clinometer_noise=0"]`` -> dict; values are parsed as YAML.
+
+    Raises ``ValueError`` (one line, naming ``flag`` and the item) for an item that is not
+    KEY=VALUE, a value that is not YAML, or a key given twice.
+    """
+    from agents.config.strict_yaml import YamlError, load_yaml
 
     out: dict[str, Any] = {}
     for item in items or []:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise ValueError(f"env kwarg {item!r}: expected KEY=VALUE")
-        out[key] = yaml.safe_load(value)
+            raise ValueError(f"{flag} {item}: expected KEY=VALUE")
+        if key in out:
+            raise ValueError(f"{flag} {item}: {key} is given twice")
+        try:
+            out[key] = load_yaml(value, f"the value of {key}")
+        except YamlError as exc:
+            raise ValueError(f"{flag} {item}: {exc}") from exc
     return out
+
+
+#: Keywords a text source (a flag, config.yml) cannot set: objects, or the vector env's own.
+NOT_FROM_TEXT = {"model": "takes a TractionModel object, not text",
+                 "num_envs": "is set by the number of envs (--n-envs)",
+                 "seed": "is set by --seed", "info_keys": "is set by the algorithm",
+                 "vectorization_mode": "is the vector env's own",
+                 "autoreset_mode": "is the vector env's own"}
+
+
+def check_env_id(env_id: Any, flag: str = "--env") -> str:
+    """A registered Gymnasium id, not a ``module:Env`` form (which would import the module);
+    raises ``ValueError`` naming ``flag``."""
+    register_envs()
+    if not isinstance(env_id, str) or not env_id:
+        raise ValueError(f"{flag} {env_id!r}: expected a registered env id")
+    if ":" in env_id:
+        raise ValueError(f"{flag} {env_id}: a 'module:Env' id would import the module "
+                         f"{env_id.partition(':')[0]!r}; pass the registered id (slope_env's "
+                         "are registered already: " + ", ".join(sorted(ENV_IDS)) + ")")
+    if env_id not in gym.registry:
+        raise ValueError(f"{flag} {env_id}: no such env id; slope_env registers "
+                         + ", ".join(sorted(ENV_IDS)))
+    return env_id
+
+
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any] | None,
+                     flag: str = "--env-kwargs") -> None:
+    """Make ``env_id`` with ``env_kwargs`` once (then close it): a keyword the env does not
+    take, or a value it refuses, is a one-line ``ValueError`` naming ``flag``."""
+    for key in env_kwargs or {}:
+        if key in NOT_FROM_TEXT:
+            raise ValueError(f"{flag}: {key} {NOT_FROM_TEXT[key]}; it cannot be an env keyword "
+                             "here")
+    try:
+        make_env(env_id, env_kwargs).close()
+    except Exception as exc:  # gymnasium and the envs raise TypeError, ValueError, their own
+        given = " ".join(f"{k}={v!r}" for k, v in (env_kwargs or {}).items())
+        raise ValueError(f"{flag} {given}: {env_id} refuses it: {one_line(exc)}") from exc
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: its type when the message does not say it, the message's
+    lines joined."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, (TypeError, ValueError)) and text:
+        return text
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def register_envs() -> None:

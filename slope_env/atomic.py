@@ -55,7 +55,8 @@ def atomic_write(path: str | Path, write: Callable[[str], object]) -> Path:
 
     Raises
     ------
-    Whatever ``write`` raises; ``path`` is then unchanged. A writer that produced no
+    Whatever ``write`` raises; ``path`` is then unchanged (an ``OSError`` with an errno,
+    such as a full disk, is raised again naming ``path``). A writer that produced no
     file, or an empty one, raises ``OSError`` and ``path`` is unchanged.
     """
     path = Path(path)
@@ -71,6 +72,13 @@ def atomic_write(path: str | Path, write: Callable[[str], object]) -> Path:
             os.fsync(fh.fileno())
         os.chmod(tmp, _default_mode())
         os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if exc.errno is None:
+            raise
+        # named by the destination, not the temporary file (a full disk, a read-only folder)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)

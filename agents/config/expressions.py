@@ -53,7 +53,7 @@ def _dotted(node: ast.AST) -> str | None:
 def _convert(node: ast.AST, key: str, text: str) -> Any:
     def refuse(what: str) -> HyperparamsError:
         return HyperparamsError(
-            f"{key}: {what} in {text!r} is not allowed; a hyperparameter expression may hold "
+            f"{key}: {what} in {_shown(text)} is not allowed; a hyperparameter expression may hold "
             "only literals, dict(...), lists, tuples, {...} and the names "
             "nn.<activation>, th.optim.<optimiser> (agents.config.expressions.ALLOWED_NAMES)"
         )
@@ -94,17 +94,37 @@ def _convert(node: ast.AST, key: str, text: str) -> Any:
     raise refuse(f"'{ast.unparse(node)}'")
 
 
+#: The longest expression parsed (a Zoo ``policy_kwargs`` string is ~100 characters).
+MAX_EXPRESSION_CHARS = 10_000
+
+
+def _shown(text: str, limit: int = 80) -> str:
+    """``text`` for an error message: repr'd, cut to ``limit`` characters."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text)} chars)"
+
+
 def parse_expression(text: str, key: str) -> Any:
     """Parse one Zoo-style expression string into data, without evaluating anything.
 
     >>> parse_expression("dict(net_arch=dict(pi=[64], vf=[64]), log_std_init=-2)", "k")
     {'net_arch': {'pi': [64], 'vf': [64]}, 'log_std_init': -2}
+
+    Longer than :data:`MAX_EXPRESSION_CHARS`, or nested beyond what the parser's stack
+    holds (``MemoryError`` / ``RecursionError`` in :mod:`ast`): a :class:`HyperparamsError`.
     """
+    text = str(text)
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise HyperparamsError(f"{key}: {_shown(text)} is longer than {MAX_EXPRESSION_CHARS} "
+                               "characters; not parsed")
     try:
-        tree = ast.parse(str(text).strip(), mode="eval")
+        tree = ast.parse(text.strip(), mode="eval")
+        return _convert(tree.body, key, text)
     except SyntaxError as exc:
-        raise HyperparamsError(f"{key}: {text!r} is not a valid expression: {exc.msg}") from exc
-    return _convert(tree.body, key, str(text))
+        raise HyperparamsError(f"{key}: {_shown(text)} is not a valid expression: "
+                               f"{exc.msg}") from exc
+    except (RecursionError, MemoryError) as exc:
+        raise HyperparamsError(f"{key}: {_shown(text)} is nested too deeply to parse "
+                               f"({type(exc).__name__})") from exc
 
 
 def parse_mapping(value: Any, key: str) -> dict[str, Any]:

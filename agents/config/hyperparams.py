@@ -45,10 +45,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from agents.config.algorithms import DEFAULT_ALGO, algorithm, default_hyperparams_file
 from agents.config.expressions import HyperparamsError, parse_mapping
+from agents.config.strict_yaml import YamlError, load_yaml
 
 _UNSUPPORTED_KEYS = {"env_wrapper", "frame_stack", "callback", "vec_env_wrapper"}
 _SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
@@ -75,6 +74,20 @@ def _schedule(value: Any, key: str) -> float | Callable[[float], float]:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise HyperparamsError(f"{key}: expected a number or 'lin_<x>', got {value!r}")
     return float(value)
+
+
+def _check_classes(values: dict[str, Any], prefix: str) -> None:
+    """A ``*_class`` or ``activation_fn`` value must be a class (a name of
+    ``ALLOWED_NAMES``, written without quotes), not a string or a number: SB3 would call it."""
+    for key, value in values.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            _check_classes(value, f"{name}.")
+        elif (key.endswith("_class") or key == "activation_fn") and not isinstance(value, type):
+            raise HyperparamsError(
+                f"{name}: {value!r} is not a class; write one of the allowed names without "
+                "quotes, e.g. activation_fn=nn.ReLU, optimizer_class=th.optim.Adam "
+                "(agents.config.expressions.ALLOWED_NAMES)")
 
 
 @dataclass
@@ -128,9 +141,11 @@ def load_hyperparams(env_id: str, path: str | Path | None = None,
     if not path.is_file():
         raise HyperparamsError(f"hyperparameter file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise HyperparamsError(f"{path}: not valid YAML: {exc}") from exc
+        data = load_yaml(path.read_text(), str(path)) or {}
+    except (OSError, UnicodeDecodeError) as exc:
+        raise HyperparamsError(f"{path} cannot be read: {exc}") from exc
+    except YamlError as exc:
+        raise HyperparamsError(str(exc)) from exc
     if not isinstance(data, dict) or env_id not in data:
         known = ", ".join(sorted(map(str, data))) if isinstance(data, dict) else "none"
         raise HyperparamsError(f"{path} has no entry for {env_id!r} (entries: {known})")
@@ -197,6 +212,7 @@ def parse_hyperparams(env_id: str, raw: dict[str, Any], algo: str = DEFAULT_ALGO
             )
         else:
             kwargs[key] = value
+    _check_classes(kwargs, "")
     accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
     unknown = set(kwargs) - accepted
     if unknown:

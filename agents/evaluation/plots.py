@@ -137,11 +137,19 @@ def plot_episode_trace(episodes: dict[str, Episode], path: Path, weight: float,
 _AGG_METRICS = (("iqm", "IQM"), ("mean", "Mean"), ("optimality_gap", "Optimality gap"))
 
 
+def _bounds(point: float, ci: list[float] | None) -> tuple[float, float]:
+    """An interval, or the point where none was computed (fewer than 3 runs)."""
+    return (point, point) if ci is None else (ci[0], ci[1])
+
+
 def _interval_arrays(aggs: dict[str, dict[str, Any]]):
     points = {k: np.array([a[m] for m, _ in _AGG_METRICS]) for k, a in aggs.items()}
-    cis = {k: np.array([[a[f"{m}_ci95"][0] for m, _ in _AGG_METRICS],
-                        [a[f"{m}_ci95"][1] for m, _ in _AGG_METRICS]]) for k, a in aggs.items()}
+    cis = {k: np.array([_bounds(a[m], a[f"{m}_ci95"]) for m, _ in _AGG_METRICS]).T
+           for k, a in aggs.items()}
     return points, cis
+
+
+_NO_INTERVAL_NOTE = "no interval where fewer than 3 runs"
 
 
 def plot_aggregates(aggregates: dict[str, dict[str, dict[str, Any]]], folder: Path
@@ -161,6 +169,8 @@ def plot_aggregates(aggregates: dict[str, dict[str, dict[str, Any]]], folder: Pa
         if not aggs:
             continue
         points, cis = _interval_arrays(aggs)
+        if any(a[f"{m}_ci95"] is None for a in aggs.values() for m, _ in _AGG_METRICS):
+            label += f" — {_NO_INTERVAL_NOTE}"
         fig, _ = plot_utils.plot_interval_estimates(
             points, cis, metric_names=names, algorithms=list(aggs), xlabel=label,
             xlabel_y_coordinate=-0.3 if len(aggs) < 4 else -0.16, row_height=0.6,
@@ -197,15 +207,18 @@ def plot_performance_profiles(profiles: dict[str, Any], path: Path) -> Path:
 
 
 def plot_poi(poi: dict[str, dict[str, Any]], path: Path) -> Path:
-    """rliable's probability-of-improvement plot, P(X > Y) with 95 % CIs."""
+    """rliable's probability-of-improvement plot, P(X > Y) with 95 % CIs (a point where
+    none was computed), one row per pair."""
     from rliable import plot_utils
 
     points = {k: v["probability"] for k, v in poi.items()}
-    cis = {k: np.array(v["ci95"]) for k, v in poi.items()}
+    cis = {k: np.array(_bounds(v["probability"], v["ci95"])) for k, v in poi.items()}
     fig, ax = plt.subplots(figsize=(5.5, 0.6 * len(poi) + 1.6), constrained_layout=True)
     plot_utils.plot_probability_of_improvement(points, cis, ax=ax, xticks=[0, 0.25, 0.5, 0.75,
                                                                           1.0])
-    ax.set_title("Probability of improvement", fontsize=11)
+    missing = any(v["ci95"] is None for v in poi.values())
+    ax.set_title("Probability of improvement, each pair once"
+                 + (f"\n({_NO_INTERVAL_NOTE})" if missing else ""), fontsize=11)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)

@@ -20,9 +20,11 @@ from agents.controllers.baselines import BASELINES, make_baseline
 from agents.environments import SUITE_SEED_BASE, make_env, vehicle_weight
 from agents.evaluation.plots import plot_episode_trace, plot_policy_map
 from agents.evaluation.policy_map import Acceptance, PolicyMap, policy_map
+from agents.evaluation.provenance import SMOKE_TEST_BANNER, provenance
 from agents.evaluation.rollouts import Agent, EnvPool
 from agents.evaluation.statistics import (
     aggregate_metrics,
+    format_ci,
     gain_over_paper_rule,
     iqm,
     normalized_score,
@@ -36,6 +38,7 @@ from agents.evaluation.suite import (
     suite_seeds,
 )
 from agents.runs.loading import load_trained_agent
+from slope_env.atomic import atomic_write, atomic_write_text
 
 ACCEPT_SCORE = 0.95
 #: the policy-map acceptance (T_D within 0.1 % W where |T_D_opt| > 1 % W, 0.5 % W elsewhere;
@@ -58,6 +61,8 @@ class Benchmark:
     #: score against the hindsight bound (1 = the best any controller can reach on each
     #: episode; docs/bound.md); False: against the greedy per-step oracle
     bound: bool = True
+    #: a quick run (``evaluate.py --quick``): the report says it is not for citation
+    smoke_test: bool = False
 
 
 def map_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -137,6 +142,8 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
                             "settle_steps": bench.settle_steps,
                             "env_kwargs": map_pool.env_kwargs},
         "score_top": "greedy_oracle" if bounds is None else "hindsight_bound",
+        "smoke_test": bench.smoke_test,
+        "provenance": provenance(),
         "agents": {},
     }
     if bounds is not None:
@@ -295,11 +302,11 @@ def markdown_table(report: dict[str, Any]) -> str:
         gain = agg["gain_over_paper_rule"]
         lines.append(
             f"{algo} over {agg['n_runs']} run(s) × {agg['n_tasks']} suite blocks: IQM normalised "
-            f"score {agg['iqm']:.4f} {_fmt_ci(*agg['iqm_ci95'], 4)}, mean {agg['mean']:.4f} "
-            f"{_fmt_ci(*agg['mean_ci95'], 4)}, optimality gap {agg['optimality_gap']:.4f} "
-            f"{_fmt_ci(*agg['optimality_gap_ci95'], 4)}; IQM gain over the paper's rule "
-            f"{gain['iqm']:.3f} {_fmt_ci(*gain['iqm_ci95'], 3)} (95 % stratified-bootstrap "
-            "CIs over runs, rliable)."
+            f"score {agg['iqm']:.4f} {format_ci(agg['iqm_ci95'], 4)}, mean {agg['mean']:.4f} "
+            f"{format_ci(agg['mean_ci95'], 4)}, optimality gap {agg['optimality_gap']:.4f} "
+            f"{format_ci(agg['optimality_gap_ci95'], 4)}; IQM gain over the paper's rule "
+            f"{gain['iqm']:.3f} {format_ci(gain['iqm_ci95'], 3)} (95 % stratified-bootstrap "
+            "CIs over runs, rliable; none from fewer than 3 runs)."
         )
         if "note" in agg:
             lines.append(f"({agg['note']})")
@@ -337,9 +344,11 @@ def acceptance_line(name: str, acc: dict[str, Any], pm: dict[str, Any]) -> str:
 
 def _markdown(report: dict[str, Any], figures: list[str]) -> str:
     s = report["suite"]
+    banner = [SMOKE_TEST_BANNER, ""] if report.get("smoke_test") else []
     out = [
         f"# Benchmark report: {report['env_id']}",
         "",
+        *banner,
         f"Suite: {s['n_episodes']} seeded episodes (seeds {s['seeds'][0]}–{s['seeds'][1]}, "
         "never used in training), deterministic actions. Normalised score from suite totals: "
         f"untuned vehicle (e = 0, H = 0) = 0, {_top_words(report)} = 1.",
@@ -359,25 +368,27 @@ def _markdown(report: dict[str, Any], figures: list[str]) -> str:
 
 def write_report(bench_out: dict[str, Any], out_dir: Path, trace_agents: list[str] | None = None,
                  map_agents: list[str] | None = None) -> list[Path]:
-    """Write report.json, report.md and the figures into ``out_dir``; return the paths."""
+    """Write report.json, report.md and the figures into ``out_dir`` (each file atomically);
+    return the paths. The policy maps: every trained model's and the oracle's."""
     report, results, maps = bench_out["report"], bench_out["results"], bench_out["maps"]
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ppo = [n for n, a in report["agents"].items() if a["kind"] != "baseline"]
-    map_agents = map_agents or (ppo[:1] + ["greedy_oracle"] if ppo else ["greedy_oracle"])
-    trace_agents = trace_agents or (ppo[:1] + ["greedy_oracle", "paper_rule", "untuned"])
+    learners = [n for n, a in report["agents"].items() if a["kind"] != "baseline"]
+    map_agents = map_agents or [*learners, "greedy_oracle"]
+    trace_agents = trace_agents or (learners[:1] + ["greedy_oracle", "paper_rule", "untuned"])
     figures: list[Path] = []
     for name in map_agents:
         if name in maps:
-            figures.append(plot_policy_map(maps[name], out_dir / f"policy_map_{name}.png",
-                                           title=f"{name} on {report['env_id']}"))
+            figures.append(atomic_write(out_dir / f"policy_map_{name}.png",
+                                        lambda tmp, n=name: plot_policy_map(
+                                            maps[n], Path(tmp),
+                                            title=f"{n} on {report['env_id']}")))
     traces = {n: results[n].episodes[0] for n in trace_agents if n in results}
     if traces:
-        figures.append(plot_episode_trace(traces, out_dir / "episode_trace.png",
-                                          report["vehicle_weight_N"],
-                                          title=f"{report['env_id']}: suite episode 0"))
+        figures.append(atomic_write(out_dir / "episode_trace.png", lambda tmp: plot_episode_trace(
+            traces, Path(tmp), report["vehicle_weight_N"],
+            title=f"{report['env_id']}: suite episode 0")))
     full = dict(report)
     full["policy_maps"] = {n: m.to_dict() for n, m in maps.items()}
-    (out_dir / "report.json").write_text(json.dumps(full, indent=1))
-    (out_dir / "report.md").write_text(_markdown(report, [f.name for f in figures]))
+    atomic_write_text(out_dir / "report.json", json.dumps(full, indent=1))
+    atomic_write_text(out_dir / "report.md", _markdown(report, [f.name for f in figures]))
     return [out_dir / "report.json", out_dir / "report.md", *figures]

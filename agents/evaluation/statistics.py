@@ -9,6 +9,10 @@
   score matrix; IQM, mean, median and optimality gap; P(X > Y);
 * :func:`normalized_score`, :func:`gain_over_paper_rule`, :func:`relative_score_ci` - scores
   from suite totals.
+
+An interval over *runs* (training seeds) needs :data:`MIN_RUNS_FOR_CI` of them: from two
+runs a percentile bootstrap gives their min-max, from one a point. Below that the interval
+is None and the reports print :data:`NO_CI` (:func:`format_ci`).
 """
 
 from __future__ import annotations
@@ -20,6 +24,18 @@ from typing import Any
 
 import numpy as np
 from scipy import stats
+
+#: The fewest runs a confidence interval over runs is computed from.
+MIN_RUNS_FOR_CI = 3
+#: What a report prints in place of an interval from fewer runs.
+NO_CI = f"n/a (n<{MIN_RUNS_FOR_CI})"
+
+
+def format_ci(ci: Sequence[float] | None, digits: int) -> str:
+    """``[lo, hi]``, or :data:`NO_CI` for an interval not computed (too few runs)."""
+    if ci is None:
+        return NO_CI
+    return f"[{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
 
 
 def _to_interval(low: Any, high: Any) -> tuple[float, float]:
@@ -159,7 +175,8 @@ def aggregate_metrics(scores: np.ndarray, confidence: float = 0.95, n_resamples:
     """rliable's aggregate metrics of a ``(runs, tasks)`` matrix of normalised scores.
 
     IQM, mean, median and optimality gap (``rliable.metrics.aggregate_*``; the gap below 1 =
-    the oracle's score), each with its stratified-bootstrap CI, in one bootstrap.
+    the oracle's score), each with its stratified-bootstrap CI, in one bootstrap; the CIs
+    are None for fewer than :data:`MIN_RUNS_FOR_CI` runs.
     """
     _, metrics = _rliable()
     m = np.atleast_2d(np.asarray(scores, dtype=np.float64))
@@ -170,15 +187,14 @@ def aggregate_metrics(scores: np.ndarray, confidence: float = 0.95, n_resamples:
                          metrics.aggregate_median(x), metrics.aggregate_optimality_gap(x, 1.0)])
 
     point = func(m)
-    if m.shape[0] == 1:
-        lo, hi = point, point
-    else:
+    out: dict[str, Any] = {"n_runs": int(m.shape[0]), "n_tasks": int(m.shape[1])}
+    lo = hi = None
+    if m.shape[0] >= MIN_RUNS_FOR_CI:
         _, ci = interval_estimates({"x": m}, func, confidence, n_resamples, seed)
         lo, hi = ci["x"][0], ci["x"][1]
-    out: dict[str, Any] = {"n_runs": int(m.shape[0]), "n_tasks": int(m.shape[1])}
     for k, name in enumerate(names):
         out[name] = float(point[k])
-        out[f"{name}_ci95"] = [float(lo[k]), float(hi[k])]
+        out[f"{name}_ci95"] = None if lo is None else [float(lo[k]), float(hi[k])]
     return out
 
 
@@ -201,7 +217,9 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, confidence: float =
     """P(X > Y), ``rliable.metrics.probability_of_improvement``, with its CI from rliable's
     stratified independent bootstrap (runs of X and of Y resampled within each task).
 
-    ``x`` and ``y`` are ``(runs, tasks)`` matrices over the same tasks (a baseline is one run).
+    ``x`` and ``y`` are ``(runs, tasks)`` matrices over the same tasks (a baseline is one
+    run: it is not resampled). The CI is None unless the resampled side(s) have at least
+    :data:`MIN_RUNS_FOR_CI` runs each.
     """
     _, metrics = _rliable()
     x = np.atleast_2d(np.asarray(x, dtype=np.float64))
@@ -209,8 +227,9 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, confidence: float =
     if x.shape[1] != y.shape[1]:
         raise ValueError(f"x and y need the same tasks (columns): {x.shape} vs {y.shape}")
     point = float(metrics.probability_of_improvement(x, y))
-    if x.shape[0] == 1 and y.shape[0] == 1:
-        return {"probability": point, "ci95": [point, point]}
+    runs = (x.shape[0], y.shape[0])
+    if max(runs) < MIN_RUNS_FOR_CI or any(1 < n < MIN_RUNS_FOR_CI for n in runs):
+        return {"probability": point, "ci95": None}
     _, ci = interval_estimates({"p": [x, y]}, pairwise_improvement, confidence, n_resamples,
                                seed)
     lo, hi = np.ravel(ci["p"])[:2]

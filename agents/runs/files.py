@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +73,27 @@ def check_no_symlinks(folder: Path, base: Path | None = None,
                 raise symlink_error(Path(root) / name)
         if Path(root) == folder:
             dirs[:] = [d for d in dirs if d not in skip]
+
+
+def check_output_folder(folder: Path, flag: str = "--output") -> None:
+    """Refuse, before anything is written, an output ``folder`` that is a file, lies below a
+    file, or cannot be written (read-only, no permission): a one-line ``ValueError`` naming
+    ``flag``. The check creates and removes one empty probe file in the nearest existing
+    folder (``os.access`` alone says yes to root on a read-only mount)."""
+    folder = Path(folder)
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        where = "" if existing == folder else f" {existing}"
+        raise ValueError(f"{flag} {folder}:{where} is a file, not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(f"{flag} {folder}: cannot write in {existing}: "
+                         f"{exc.strerror or exc}") from exc
 
 
 def run_folder(output_dir: Path, algo: str, env_id: str, seed: int) -> Path:

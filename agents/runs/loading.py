@@ -201,6 +201,7 @@ def rebuilt_objects(path: Path, data: dict[str, Any], config: RunConfig, algo_cl
     rebuilt["lr_schedule"] = FloatSchedule(proto.learning_rate)
     if rebuilt.get("target_entropy") == "auto":  # what SAC/TQC's _setup_model makes of it
         rebuilt["target_entropy"] = -np.prod(proto.action_space.shape).astype(np.float32)
+    _check_plain_values(path, data, rebuilt)
     custom: dict[str, Any] = {}
     for key, value in data.items():
         serialized = isinstance(value, dict) and ":serialized:" in value
@@ -214,6 +215,49 @@ def rebuilt_objects(path: Path, data: dict[str, Any], config: RunConfig, algo_cl
                 "model is not loaded (a file written by this project never has one)"
             )
     return custom
+
+
+def _plain_kind(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float, np.number)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, dict):
+        return "an object"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return type(value).__name__
+
+
+def _check_plain_values(path: Path, data: dict[str, Any], rebuilt: dict[str, Any]) -> None:
+    """The zip's plain JSON values (SB3 sets them on the model as they are) must have the
+    kind the algorithm's own attribute has: a number for ``n_steps`` or ``num_timesteps``,
+    a boolean for ``use_sde``...; where the attribute is None, null or a number (a string
+    for ``tensorboard_log``). A value of another kind would fail in the middle of a run."""
+    for key, value in data.items():
+        if key not in rebuilt or (isinstance(value, dict) and ":serialized:" in value):
+            continue
+        expected = rebuilt[key]
+        if expected is None:
+            allowed = {"null", "a string"} if key.endswith("_log") else {"null", "a number"}
+        elif isinstance(expected, (bool, int, float, str, dict, list, tuple, np.number)):
+            allowed = {_plain_kind(expected)}
+            if isinstance(expected, float) and not isinstance(expected, bool):
+                allowed = {"a number"}
+        else:
+            continue  # an object (a schedule, a space): rebuilt from the config, not read
+        if _plain_kind(value) not in allowed:
+            raise ModelLoadError(f"{path}: its 'data' entry {key!r} is {_plain_kind(value)} "
+                                 f"({value!r:.40}), expected {' or '.join(sorted(allowed))} "
+                                 "(a damaged or foreign file)")
+        if (key in ("num_timesteps", "_total_timesteps", "_num_timesteps_at_start", "n_envs")
+                and (not isinstance(value, int) or value < 0)):
+            raise ModelLoadError(f"{path}: its 'data' entry {key!r} is {value!r}, expected an "
+                                 "integer >= 0 (a damaged or foreign file)")
 
 
 def _check_sb3_reads_tensors_only() -> None:

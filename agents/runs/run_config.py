@@ -1,5 +1,6 @@
 """A run's ``config.yml`` as validated data: :class:`RunConfig`, :func:`read_run_config`
-(``yaml.safe_load``; its hyperparameter expressions parsed, never evaluated) and
+(strict ``yaml.safe_load``: a repeated key is refused; its hyperparameter expressions
+parsed, never evaluated) and
 :func:`find_run_config`."""
 
 from __future__ import annotations
@@ -8,11 +9,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from agents.config.algorithms import DEFAULT_ALGO
 from agents.config.expressions import HyperparamsError
 from agents.config.hyperparams import Hyperparams, parse_hyperparams
+from agents.config.strict_yaml import YamlError, load_yaml
 from agents.runs.files import CONFIG_FILE, ModelLoadError
 
 
@@ -49,9 +49,11 @@ def read_run_config(path: Path, n_timesteps: int | None = None) -> RunConfig:
     """
     path = Path(path)
     try:
-        record = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ModelLoadError(f"{path} is damaged: not readable YAML ({exc})") from exc
+        record = load_yaml(path.read_text(), str(path))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelLoadError(f"{path} cannot be read: {exc}") from exc
+    except YamlError as exc:
+        raise ModelLoadError(f"{exc} (damaged?)") from exc
     if not isinstance(record, dict):
         raise ModelLoadError(f"{path} is damaged: expected a mapping, got {type(record).__name__}")
     for key in ("env_id", "hyperparams"):

@@ -6,7 +6,6 @@ rliable figures (:func:`write_results`)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -14,9 +13,13 @@ import numpy as np
 
 from agents.environments import register_envs
 from agents.evaluation.plots import plot_aggregates, plot_performance_profiles, plot_poi
+from agents.evaluation.provenance import SMOKE_TEST_BANNER, provenance
 from agents.evaluation.statistics import (
+    MIN_RUNS_FOR_CI,
+    NO_CI,
     aggregate_metrics,
     bootstrap_ci,
+    format_ci,
     gain_over_paper_rule,
     normalized_score,
     performance_profiles,
@@ -27,8 +30,8 @@ from agents.evaluation.suite import suite_seeds
 from agents.sweep.ledger import (
     LEADERBOARD_FILE,
     RESULTS_FILE,
-    SWEEPS_FILE,
     read_ledger,
+    read_sweeps,
     write_json,
 )
 from agents.sweep.matrix import BASELINE_NAMES, Matrix
@@ -69,20 +72,24 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
          refs: dict[str, dict[str, Any]] | None, n_blocks: int, seed: int,
          cost_limit: float | None = None) -> dict[str, Any]:
     """One leaderboard row: the mean over runs of each per-run suite metric and its 95 % CI
-    (percentile bootstrap over runs; one run: over the suite's episodes). On a constrained
+    (a learner's: percentile bootstrap over runs, None below MIN_RUNS_FOR_CI runs; a
+    baseline's, one deterministic run: over the suite's episodes). On a constrained
     task (``cost_limit`` not None) a run is *feasible* when its mean cost per suite episode
     is within the limit; the row says how many of its runs are."""
-    row: dict[str, Any] = {"agent": name, "kind": kind, "n_runs": len(runs),
-                           "ci_over": "runs" if len(runs) > 1 else "episodes"}
+    # a learner's interval is over its runs, from MIN_RUNS_FOR_CI of them; a baseline is one
+    # deterministic run: its interval is over the suite's episodes
+    over = ("episodes" if kind == "baseline" else
+            "runs" if len(runs) >= MIN_RUNS_FOR_CI else NO_CI)
+    row: dict[str, Any] = {"agent": name, "kind": kind, "n_runs": len(runs), "ci_over": over}
     per_run: dict[str, list[float]] = {}
 
     def put(key: str, values: list[float], one_run_ci: list[float] | None) -> None:
         per_run[key] = values
         finite = [v for v in values if v is not None and np.isfinite(v)]
         row[key] = float(np.mean(finite)) if finite else None
-        if not finite:
+        if not finite or over == NO_CI:
             row[key + "_ci95"] = None
-        elif len(runs) > 1:
+        elif over == "runs":
             row[key + "_ci95"] = _interval(finite, seed)
         else:
             row[key + "_ci95"] = one_run_ci
@@ -211,16 +218,19 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
         "gain_over_paper_rule": {k: aggregate_metrics(v, n_resamples=n_resamples, seed=seed)
                                  for k, v in gain_dict.items()},
     }
-    pairs: dict[str, dict[str, Any]] = {}
+    # each learner against the paper's rule, then everything but the far-off rows against
+    # PPO; a pair is compared once (P(Y > X) is 1 − P(X > Y))
+    wanted: list[tuple[str, str]] = []
     learners = [a for a in matrix.algorithms if a in score_dict]
-    for x in learners:
-        if "paper_rule" in score_dict:
-            pairs[f"{x},paper_rule"] = probability_of_improvement(
-                score_dict[x], score_dict["paper_rule"], n_resamples=n_resamples, seed=seed)
+    if "paper_rule" in score_dict:
+        wanted += [(x, "paper_rule") for x in learners]
     if "ppo" in score_dict:
-        for x in [n for n in score_dict if n not in ("ppo", "untuned", "random")]:
-            pairs[f"{x},ppo"] = probability_of_improvement(
-                score_dict[x], score_dict["ppo"], n_resamples=n_resamples, seed=seed)
+        wanted += [(x, "ppo") for x in score_dict if x not in ("ppo", "untuned", "random")]
+    pairs: dict[str, dict[str, Any]] = {}
+    for x, y in wanted:
+        if f"{x},{y}" not in pairs and f"{y},{x}" not in pairs:
+            pairs[f"{x},{y}"] = probability_of_improvement(
+                score_dict[x], score_dict[y], n_resamples=n_resamples, seed=seed)
     profiles: dict[str, Any] = {}
     if score_dict:
         taus = np.linspace(-0.2, 1.05, 251)
@@ -228,7 +238,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
                                              seed=seed)
         profiles = {"tau": taus, "profiles": prof, "cis": prof_ci}
     missing = [t["key"] for t in matrix.trials() if t["key"] not in records]
-    return {"matrix": matrix.to_dict(), "tasks": tasks, "normalised_tasks": normalised_tasks,
+    return {"matrix": matrix.to_dict(), "smoke_test": matrix.quick,
+            "provenance": provenance(), "tasks": tasks, "normalised_tasks": normalised_tasks,
             "above_bound": beaten, "aggregated_tasks": aggregated_tasks,
             "constrained_tasks": {t: limits[t] for t in constrained},
             "infeasible": infeasible,
@@ -245,7 +256,9 @@ def _ci(row: dict[str, Any], key: str, digits: int) -> str:
     ci = row.get(key + "_ci95")
     text = f"{v:.{digits}f}"
     if ci and ci[1] > ci[0]:
-        text += f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+        text += f" {format_ci(ci, digits)}"
+    elif ci is None and row.get("ci_over") == NO_CI:
+        text += f" {NO_CI}"
     return text
 
 
@@ -254,12 +267,14 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
     quick = " (--quick)" if m["quick"] else ""
     lines = [
         "# Benchmark leaderboard", "",
+        *([SMOKE_TEST_BANNER, ""] if m["quick"] else []),
         f"Matrix: {', '.join(m['algorithms'])} × {len(m['tasks'])} task(s) × seeds "
         f"{m['seeds']}; budgets {m['timesteps']} env steps; suite of {m['n_episodes']} seeded "
         f"episodes per trial (seeds 1 000 000+, never trained on){quick}.",
         "",
         "Each cell: the mean over runs (training seeds) and its 95 % CI, a percentile bootstrap "
-        "over runs; a baseline is one deterministic run, so its CI is over the suite's episodes "
+        f"over runs ({NO_CI}: fewer than {MIN_RUNS_FOR_CI} runs, no interval); a baseline is "
+        "one deterministic run, so its CI is over the suite's episodes "
         "(paired across agents for the scores). Normalised score: untuned = 0, the hindsight "
         "bound (the best return any controller can reach on each episode, docs/bound.md) = 1; "
         "gain over the paper's rule: paper's rule (1/6, 35 cm) = 0, the bound = 1 (both from "
@@ -313,27 +328,29 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
             f"Over runs × ({len(results['aggregated_tasks'])} tasks "
             f"({', '.join(results['aggregated_tasks'])}) × {m['n_blocks']} suite "
             "blocks), each block normalised from its own totals; 95 % stratified-bootstrap CIs "
-            "(runs resampled within each block).", "",
+            f"(runs resampled within each block; {NO_CI}: fewer than {MIN_RUNS_FOR_CI} runs).",
+            "",
             "| agent | runs | IQM score | mean score | median score | optimality gap | IQM gain "
             "over paper's rule |",
             "|---|---:|---:|---:|---:|---:|---:|",
         ]
         for name, a in agg.items():
             def fmt(d, k, digits=4):
-                lo, hi = d[f"{k}_ci95"]
-                return f"{d[k]:.{digits}f}" + (f" [{lo:.{digits}f}, {hi:.{digits}f}]"
-                                               if hi > lo else "")
+                ci = d[f"{k}_ci95"]
+                return f"{d[k]:.{digits}f}" + ("" if ci is not None and ci[1] <= ci[0]
+                                               else f" {format_ci(ci, digits)}")
             lines.append(f"| {name} | {a['n_runs']} | {fmt(a, 'iqm')} | {fmt(a, 'mean')} | "
                          f"{fmt(a, 'median')} | {fmt(a, 'optimality_gap')} | "
                          f"{fmt(gains[name], 'iqm', 3)} |")
         lines.append("")
     poi = results["probability_of_improvement"]
     if poi:
-        lines += ["Probability of improvement P(X > Y) (rliable, 95 % CI):", ""]
+        lines += ["Probability of improvement P(X > Y) (rliable, 95 % CI; each pair once: "
+                  "P(Y > X) = 1 − P(X > Y)):", ""]
         for pair, p in poi.items():
             x, y = pair.split(",")
             lines.append(f"- P({x} > {y}) = {p['probability']:.3f} "
-                         f"[{p['ci95'][0]:.3f}, {p['ci95'][1]:.3f}]")
+                         f"{format_ci(p['ci95'], 3)}")
         lines.append("")
     if results["missing_trials"]:
         lines += ["Trials not finished (not in the ledger): "
@@ -366,8 +383,7 @@ def write_results(matrix: Matrix, out: Path, seed: int = 0) -> list[Path]:
         figures.append(plot_poi(results["probability_of_improvement"],
                                 out / "probability_of_improvement.png"))
     results["figures"] = [f.name for f in figures]
-    sweeps_path = out / SWEEPS_FILE
-    sweeps = json.loads(sweeps_path.read_text()) if sweeps_path.is_file() else []
+    sweeps = read_sweeps(out)
     results["sweeps"] = sweeps
     write_json(out / RESULTS_FILE, results)
     atomic_write_text(out / LEADERBOARD_FILE, leaderboard_markdown(results, sweeps))

@@ -43,9 +43,63 @@ def read_ledger(out: Path, key: str) -> dict[str, Any] | None:
     path = ledger_path(out, key)
     try:
         record = json.loads(path.read_text())
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
+        return None
+    if not isinstance(record, dict):
         return None
     return record if record.get("key") == key and record.get("status") == "done" else None
+
+
+def read_sweeps(out: Path) -> list[dict[str, Any]]:
+    """``sweeps.json``: the list of sweeps started in ``out`` ([] if none). Raises
+    ``ValueError`` naming the file if it is not a JSON list of objects."""
+    path = Path(out) / SWEEPS_FILE
+    if not path.is_file():
+        return []
+    try:
+        sweeps = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise ValueError(f"{path} is damaged ({' '.join(str(exc).split())}); it only records "
+                         "when each sweep ran: remove it to go on") from exc
+    if not isinstance(sweeps, list) or not all(isinstance(s, dict) for s in sweeps):
+        raise ValueError(f"{path} is damaged: expected a JSON list of sweep records; it only "
+                         "records when each sweep ran: remove it to go on")
+    return sweeps
+
+
+def check_sweep_folder(matrix: Matrix, out: Path) -> None:
+    """Read every file of a sweep folder this project reads, writing nothing: a damaged one
+    is a one-line ``ValueError`` naming it (a record that is JSON but not a trial's object,
+    ``matrix.json`` or ``sweeps.json`` of the wrong shape). A ledger record cut short (not
+    JSON) is an unfinished trial, run again."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--output {out}: is a file, not a folder")
+    if not out.is_dir():
+        return
+    check_no_symlinks(out, skip=(TUNE_DIR,))
+    path = out / MATRIX_FILE
+    if path.is_file():
+        try:
+            saved = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+            raise ValueError(f"{path} is damaged ({' '.join(str(exc).split())}); pass "
+                             "--overwrite to start the sweep over") from exc
+        if not isinstance(saved, dict):
+            raise ValueError(f"{path} is damaged: not a JSON object; pass --overwrite to start "
+                             "the sweep over")
+    for trial in matrix.trials():
+        record_path = ledger_path(out, trial["key"])
+        try:
+            record = json.loads(record_path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+            continue  # missing or cut short: the trial runs (again)
+        if not isinstance(record, dict) or record.get("key") != trial["key"]:
+            kind = type(record).__name__ if not isinstance(record, dict) else "another trial's"
+            raise ValueError(f"{record_path} is not this trial's ledger record ({kind} JSON, "
+                             f"expected an object with \"key\": \"{trial['key']}\"); remove it "
+                             "to run the trial again")
+    read_sweeps(out)
 
 
 def pending_trials(matrix: Matrix, out: Path) -> list[dict[str, Any]]:
@@ -90,7 +144,11 @@ def check_matrix(matrix: Matrix, out: Path, overwrite: bool = False) -> None:
     check_no_symlinks(out, skip=(TUNE_DIR,))
     path = out / MATRIX_FILE
     if path.is_file() and not overwrite:
-        saved = json.loads(path.read_text())
+        try:
+            saved = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+            raise ValueError(f"{path} is damaged ({' '.join(str(exc).split())}); pass "
+                             "--overwrite to start the sweep over") from exc
         if saved != json.loads(json.dumps(matrix.to_dict())):
             raise ValueError(
                 f"{out} holds a sweep of another matrix ({path}); pass --overwrite to start "

@@ -15,7 +15,7 @@ from typing import Any
 import gymnasium as gym
 
 from agents.config.algorithms import ALGORITHMS
-from agents.environments import is_slope_env, register_envs
+from agents.environments import MAX_TRAINING_SEED, is_slope_env, register_envs
 
 BASELINE_NAMES = ("greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random")
 
@@ -90,8 +90,8 @@ class Matrix:
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"seeds repeat: {self.seeds}")
         if self.n_episodes < self.n_blocks or self.n_blocks < 1:
-            raise ValueError(f"n_episodes={self.n_episodes} must be ≥ n_blocks={self.n_blocks}"
-                             " ≥ 1")
+            raise ValueError(f"--episodes {self.n_episodes}: the suite needs at least as many "
+                             f"episodes as its blocks ({self.n_blocks})")
         missing = [a for a in self.algorithms if a not in self.timesteps]
         if missing:
             raise ValueError(f"no timesteps for {missing}")
@@ -100,8 +100,27 @@ class Matrix:
     def build(cls, algorithms: list[str] | None = None, tasks: list[str] | None = None,
               seeds: list[int] | None = None, timesteps: int | None = None,
               n_episodes: int | None = None, quick: bool = False) -> Matrix:
-        """The default matrix (or the quick one), with any of its parts replaced."""
-        algorithms = list(algorithms or (QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS))
+        """The default matrix (or the quick one), with any of its parts replaced.
+
+        Without ``algorithms``, the default ones that run on at least one of the tasks
+        (``tasks=["SlopeTraction-v0"]`` leaves PPO-Lagrangian out: it has no task there).
+        The arguments are checked with the flags of ``benchmark.py`` named.
+        """
+        if timesteps is not None and (isinstance(timesteps, bool) or int(timesteps) < 1):
+            raise ValueError(f"--timesteps {timesteps}: timesteps must be >= 1")
+        if n_episodes is not None and int(n_episodes) < 1:
+            raise ValueError(f"--episodes {n_episodes}: episodes must be >= 1")
+        if seeds is not None:
+            bad = [s for s in seeds if not 0 <= int(s) < MAX_TRAINING_SEED]
+            if bad:
+                raise ValueError(f"--seeds {' '.join(map(str, bad))}: seeds must be >= 0 and "
+                                 f"< {MAX_TRAINING_SEED} (training seeds stay apart from the "
+                                 "evaluation seeds)")
+        tasks = list(tasks or current_tasks())
+        if algorithms is None:
+            default = QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS
+            algorithms = [a for a in default if any(ALGORITHMS[a].runs_on(t) for t in tasks)]
+        algorithms = list(algorithms)
         known = matrix_algorithms()
         unknown = [a for a in algorithms if a not in known]
         if unknown:
@@ -111,10 +130,10 @@ class Matrix:
                   (b.quick_timesteps if quick else b.timesteps) for a, b in budgets.items()}
         envs = {a: b.quick_n_envs if quick else b.n_envs for a, b in budgets.items()}
         if quick:
-            return cls(algorithms, list(tasks or current_tasks()), list(seeds or [0, 1]),
+            return cls(algorithms, tasks, list(seeds or [0, 1]),
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True)
-        return cls(algorithms, list(tasks or current_tasks()), list(seeds or range(5)),
+        return cls(algorithms, tasks, list(seeds or range(5)),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
                    checkpoint_freq=100_000)
 

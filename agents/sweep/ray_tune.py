@@ -4,13 +4,20 @@ loopback interface or on a running cluster, recorded in ``sweeps.json``."""
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
 from typing import Any
 
-from agents.sweep.ledger import SWEEPS_FILE, TUNE_DIR, check_matrix, pending_trials, write_json
+from agents.sweep.ledger import (
+    SWEEPS_FILE,
+    TUNE_DIR,
+    check_matrix,
+    check_sweep_folder,
+    pending_trials,
+    read_sweeps,
+    write_json,
+)
 from agents.sweep.matrix import Matrix
 from agents.sweep.trials import tune_trainable
 
@@ -29,6 +36,8 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     from ray import tune
 
     out = Path(out).resolve()
+    if not overwrite:
+        check_sweep_folder(matrix, out)  # every file read before anything is written
     out.mkdir(parents=True, exist_ok=True)
     check_matrix(matrix, out, overwrite)
     trials = matrix.trials()
@@ -40,7 +49,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     print(f"benchmark: {len(trials)} trials, {sweep['already_done']} already in the ledger, "
           f"{len(pending)} to run", flush=True)
     history_path = out / SWEEPS_FILE
-    history = json.loads(history_path.read_text()) if history_path.is_file() else []
+    history = read_sweeps(out)
     sweep["finished"] = False  # until it is: a killed sweep stays on record as unfinished
     write_json(history_path, [*history, sweep])
     if pending:

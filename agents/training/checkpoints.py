@@ -208,9 +208,28 @@ def restore_env_state(venv: Any, arrays: dict[str, np.ndarray], values: dict[str
             elif isinstance(value, dict) and "value" in value:
                 current = getattr(obj, name, None)
                 restored = value["value"]
+                if not _same_kind(current, restored):
+                    raise ModelLoadError(
+                        f"the checkpoint's env state gives {path}.{name} the value "
+                        f"{restored!r:.60}, which does not fit its "
+                        f"{type(current).__name__} in this env")
                 setattr(obj, name, tuple(restored) if isinstance(current, tuple) else restored)
             else:
                 _restore_array(obj, name, value)
+
+
+def _same_kind(current: Any, restored: Any) -> bool:
+    """Whether a JSON value can replace ``current`` (a number for a number, a list for a
+    list or tuple, ...); None may replace anything and anything None."""
+    if current is None or restored is None:
+        return True
+    if isinstance(current, (bool, np.bool_)):
+        return isinstance(restored, bool)
+    if isinstance(current, (int, float, np.number)):
+        return isinstance(restored, (int, float)) and not isinstance(restored, bool)
+    if isinstance(current, (list, tuple)):
+        return isinstance(restored, list)
+    return isinstance(restored, type(current))
 
 
 _BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
@@ -245,6 +264,8 @@ def _restore_array(obj: Any, name: str, value: np.ndarray) -> None:
             if sep == "{":  # dict keys were written with str(); find the key again
                 index = next((k for k in container if str(k) == index), index)
             item = container[int(index)] if sep == "[" else container.get(index)
+            if isinstance(item, np.ndarray):
+                _check_fits(f"{attr}{sep}{index}{close}", item, value)
             if isinstance(item, np.ndarray) and item.shape == value.shape:
                 item[...] = value
             elif isinstance(container, dict):
@@ -257,11 +278,27 @@ def _restore_array(obj: Any, name: str, value: np.ndarray) -> None:
                 setattr(obj, attr, tuple(items))
             return
     current = getattr(obj, name, None)
+    if isinstance(current, np.ndarray):
+        _check_fits(name, current, value)
+    elif current is not None:
+        raise ModelLoadError(f"the checkpoint's env state holds an array for {name}, which is "
+                             f"a {type(current).__name__} in this env")
     if (isinstance(current, np.ndarray) and current.shape == value.shape
             and current.dtype == value.dtype and current.flags.writeable):
         current[...] = value
     else:
         setattr(obj, name, value.copy())
+
+
+def _check_fits(name: str, current: np.ndarray, value: np.ndarray) -> None:
+    """An array put back must have the shape and the kind of dtype (float, int, bool) of
+    the one it replaces: the envs' and buffers' arrays are allocated once, by the number of
+    copies. An empty array is a placeholder (VecNormalize's ``old_reward``): anything fits."""
+    if current.size == 0:
+        return
+    if current.shape != value.shape or current.dtype.kind != value.dtype.kind:
+        raise ModelLoadError(f"the checkpoint's entry {name} is {value.dtype}{list(value.shape)}"
+                             f", this env's is {current.dtype}{list(current.shape)}")
 
 
 def _model_parts(model: Any) -> list[tuple[str, Any]]:
@@ -398,6 +435,12 @@ def restore_train_state(model: Any, state: dict[str, Any]) -> None:
     for name, value in state["model"].items():
         if name not in _ROLLOUT_STATE:
             raise ModelLoadError(f"the checkpoint's state names an unknown model entry {name!r}")
+        current = getattr(model, name, None)
+        if isinstance(current, np.ndarray):
+            _check_fits(name, current, value)
+        elif value.ndim < 1 or value.shape[0] != model.n_envs:
+            raise ModelLoadError(f"the checkpoint's entry {name} has shape {list(value.shape)}"
+                                 f", not one row per env copy ({model.n_envs})")
         setattr(model, name, value.copy())
     from collections import deque
 

@@ -12,8 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from agents.config.algorithms import ALGORITHMS, DEFAULT_ALGO
-from agents.environments import DEFAULT_ENV_ID
-from agents.runs.files import run_folder
+from agents.environments import (
+    DEFAULT_ENV_ID,
+    check_env_id,
+    check_env_kwargs,
+    make_env,
+    training_env_kwargs,
+)
+from agents.runs.files import check_output_folder, run_folder
 
 
 def _flag(name: str, help: str, **argparse_kwargs: Any) -> dict[str, Any]:
@@ -49,13 +55,15 @@ class TrainConfig:
         "--env-kwargs with nothing after it: the env as registered",
         nargs="*", metavar="KEY=VALUE"))
     eval_freq: int = field(default=20_000, metadata=_flag(
-        "--eval-freq", "env steps between held-out evaluations"))
+        "--eval-freq", "env steps between held-out evaluations, >= 1 (above --timesteps:\n"
+        "only the final evaluation)"))
     n_eval_episodes: int = field(default=16, metadata=_flag(
-        "--eval-episodes", "held-out episodes per evaluation (seeds 500 000 + k)"))
+        "--eval-episodes", "held-out episodes per evaluation, >= 1 (seeds 500 000 + k)"))
     checkpoint_freq: int = field(default=50_000, metadata=_flag(
-        "--checkpoint-freq", "env steps between checkpoints"))
+        "--checkpoint-freq", "env steps between checkpoints, >= 1 (one is also taken at the\n"
+        "start and at the end)"))
     keep_checkpoints: int = field(default=2, metadata=_flag(
-        "--keep-checkpoints", "checkpoints kept (older ones are deleted)"))
+        "--keep-checkpoints", "checkpoints kept, >= 1 (older ones are deleted)"))
     torch_threads: int = field(default=1, metadata=_flag(
         "--threads", "torch threads: 1 is fastest for small MLPs on a shared 2-core CPU"))
     progress_bar: bool = field(default=True, metadata=_flag("--no-progress", "no progress bar"))
@@ -69,6 +77,57 @@ class TrainConfig:
 
     def run_dir(self) -> Path:
         return run_folder(self.output_dir, self.algo, self.env_id, self.seed)
+
+
+class ConfigError(ValueError):
+    """A :class:`TrainConfig` value that cannot run; the message starts with its flag."""
+
+
+def _flag_of(name: str) -> str:
+    return next(f.metadata["flag"] for f in dataclasses.fields(TrainConfig) if f.name == name)
+
+
+def check_config(cfg: TrainConfig) -> None:
+    """Refuse, before anything is written, every value of ``cfg`` that cannot run: counts
+    below 1, a negative seed, an unknown device, an env id that is not registered (or would
+    import a module), env keywords the env refuses, an action space that is not a ``Box``,
+    an output folder that is a file or cannot be written. Raises :class:`ConfigError`, one
+    line starting with the flag. (Hyperparameter files are checked when they are read.)"""
+    if cfg.algo not in ALGORITHMS:
+        raise ConfigError(f"--algo {cfg.algo}: not one of {', '.join(ALGORITHMS)}")
+    minimum = {"seed": 0, "total_timesteps": 1, "n_envs": 1, "eval_freq": 1,
+               "n_eval_episodes": 1, "checkpoint_freq": 1, "keep_checkpoints": 1,
+               "torch_threads": 1}
+    for name, low in minimum.items():
+        value = getattr(cfg, name)
+        if value is None and name in ("total_timesteps", "n_envs"):
+            continue
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ConfigError(f"{_flag_of(name)} {value}: must be an integer >= {low}")
+    import torch
+
+    try:
+        torch.device(cfg.device)
+    except (RuntimeError, TypeError) as exc:
+        raise ConfigError(f"--device {cfg.device}: not a torch device (cpu, cuda, cuda:0, "
+                          "mps, ...)") from exc
+    try:
+        check_env_id(cfg.env_id)
+        kwargs = (cfg.env_kwargs if cfg.env_kwargs is not None
+                  else training_env_kwargs(cfg.env_id))
+        check_env_kwargs(cfg.env_id, kwargs)
+        check_output_folder(cfg.output_dir)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    env = make_env(cfg.env_id, kwargs)
+    try:
+        import gymnasium as gym
+
+        if not isinstance(env.action_space, gym.spaces.Box):
+            raise ConfigError(f"--env {cfg.env_id}: its action space {env.action_space} is "
+                              "not a Box; the algorithms here act on continuous actions")
+    finally:
+        env.close()
 
 
 def _field_type(f: dataclasses.Field) -> type:

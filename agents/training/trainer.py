@@ -29,13 +29,20 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv
 
 from agents.config.algorithms import algorithm, algorithm_class, default_hyperparams_file
+from agents.config.expressions import HyperparamsError
 from agents.config.hyperparams import (
     Hyperparams,
     algorithm_kwargs,
     load_hyperparams,
     parse_hyperparams,
 )
-from agents.environments import check_training_seed, make_training_env, training_env_kwargs
+from agents.environments import (
+    check_env_kwargs,
+    check_training_seed,
+    make_training_env,
+    one_line,
+    training_env_kwargs,
+)
 from agents.evaluation.plots import plot_learning_curves
 from agents.runs.files import (
     CHECKPOINT_DIR,
@@ -43,6 +50,7 @@ from agents.runs.files import (
     EVALUATIONS_FILE,
     LATEST_FILE,
     LEARNING_CURVE_FILE,
+    LOCK_FILE,
     MODEL_FILE,
     STATS_FILE,
     TENSORBOARD_DIR,
@@ -67,7 +75,7 @@ from agents.training.checkpoints import (
     restore_train_state,
 )
 from agents.training.hooks import TrainingHooks
-from agents.training.train_config import TrainConfig
+from agents.training.train_config import TrainConfig, check_config
 from slope_env.atomic import atomic_write, atomic_write_text
 
 
@@ -86,7 +94,7 @@ class ResumePoint:
 
     config: RunConfig
     timesteps: int
-    model_path: Path
+    model_path: Path | None  # None: no checkpoint yet (the run starts from its config.yml)
     evaluations: list[dict[str, Any]]
     stats: NormalizationStats | None
     state: dict[str, Any]
@@ -123,10 +131,19 @@ def _resume_point(cfg: TrainConfig, run_dir: Path) -> ResumePoint:
     if config.algo != cfg.algo or config.env_id != cfg.env_id:
         raise ModelLoadError(f"{config_path} records {config.algo} on {config.env_id}, not "
                              f"{cfg.algo} on {cfg.env_id}")
+    try:  # keywords that do not make the env fail now, not in the middle of a run
+        check_env_kwargs(config.env_id, config.env_kwargs, flag=f"{config_path}: env_kwargs")
+    except ValueError as exc:
+        raise ModelLoadError(str(exc)) from exc
     state = latest_checkpoint(run_dir)
     if state is None:
-        raise ModelLoadError(f"nothing to resume in {run_dir}: no {CHECKPOINT_DIR}/"
-                             f"{LATEST_FILE} (start without --resume, or --overwrite)")
+        if (run_dir / MODEL_FILE).exists():
+            raise ModelLoadError(f"nothing to resume in {run_dir}: it has {MODEL_FILE} but no "
+                                 f"{CHECKPOINT_DIR}/{LATEST_FILE} (--overwrite starts over)")
+        # stopped (killed, disk full) before its first checkpoint: nothing trained was saved,
+        # so the run starts again from its config.yml
+        return ResumePoint(config=config, timesteps=0, model_path=None, evaluations=[],
+                           stats=None, state={})
     model_path = check_model_file(state["model_path"])
     stats = None
     if config.normalize:
@@ -144,6 +161,8 @@ def _resume_point(cfg: TrainConfig, run_dir: Path) -> ResumePoint:
 
 
 def _is_finished(point: ResumePoint, run_dir: Path) -> bool:
+    if point.model_path is None:
+        return False
     done = point.timesteps >= point.config.hyperparams.n_timesteps
     return done and (run_dir / MODEL_FILE).is_file()
 
@@ -167,6 +186,8 @@ def plan(cfg: TrainConfig, run_dir: Path, locked: bool = False) -> Plan:
         config = dataclasses.replace(cfg, env_kwargs=dict(point.config.env_kwargs),
                                      seed=point.config.seed)
         hooks = make_hooks(config, point.config.hyperparams)
+        if point.model_path is None:  # no checkpoint: a fresh start with the recorded config
+            return Plan(config, point.config.hyperparams, hooks)
         if point.extra_state is not None:
             try:  # checked now, before anything is written
                 hooks.load_state_dict(point.extra_state)
@@ -224,9 +245,14 @@ def _config_record(run: Plan) -> dict[str, Any]:
 
 def build_model(cfg: TrainConfig, hp: Hyperparams, venv: VecEnv, run_dir: Path) -> Any:
     tb = str(run_dir / TENSORBOARD_DIR) if cfg.tensorboard else None
-    return algorithm_class(cfg.algo)(hp.policy, venv, seed=cfg.seed, tensorboard_log=tb,
-                                     device=cfg.device, verbose=0,
-                                     **algorithm_kwargs(hp, venv.action_space))
+    try:
+        return algorithm_class(cfg.algo)(hp.policy, venv, seed=cfg.seed, tensorboard_log=tb,
+                                         device=cfg.device, verbose=0,
+                                         **algorithm_kwargs(hp, venv.action_space))
+    except Exception as exc:  # a keyword value SB3 or torch refuses when building the model
+        source = cfg.hyperparams_file or default_hyperparams_file(cfg.algo)
+        raise HyperparamsError(f"{source}: the {cfg.env_id} entry does not build a "
+                               f"{cfg.algo} model: {one_line(exc)}") from exc
 
 
 # ---------------------------------------------------------------------------- train
@@ -239,11 +265,33 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Path
     :class:`~agents.runs.files.ModelLoadError` for a damaged checkpoint - all before any file
     is written.
     """
+    check_config(cfg)
     run_dir = cfg.run_dir()
     plan(cfg, run_dir)  # refusals before the lock file is even created
-    with RunLock(run_dir):
-        run = plan(cfg, run_dir, locked=True)  # again: the folder may have changed
-        return _train_locked(run, run_dir, callbacks)
+    created = [d for d in (run_dir, *run_dir.parents) if not d.exists()]
+    try:
+        with RunLock(run_dir):
+            run = plan(cfg, run_dir, locked=True)  # again: the folder may have changed
+            return _train_locked(run, run_dir, callbacks)
+    except BaseException:
+        _remove_unused(created, run_dir)
+        raise
+
+
+def _remove_unused(created: list[Path], run_dir: Path) -> None:
+    """After a failure, remove the folders this call created if nothing but the lock file
+    was written in them (a refusal leaves no partial folder behind)."""
+    if not created or run_dir not in created:
+        return
+    entries = {p.name for p in run_dir.iterdir()} if run_dir.is_dir() else set()
+    if entries - {LOCK_FILE}:
+        return  # something was saved: keep it (a later --resume continues from it)
+    (run_dir / LOCK_FILE).unlink(missing_ok=True)
+    for folder in created:  # innermost first
+        try:
+            folder.rmdir()
+        except OSError:
+            break
 
 
 def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None) -> Path:
@@ -253,47 +301,40 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
     check_training_seed(cfg.seed, hp.n_envs)
     torch.set_num_threads(max(1, int(cfg.torch_threads)))
     set_random_seed(cfg.seed)
-    if point is None:
-        clear_run(run_dir)  # --overwrite (the lock is held: nobody else writes here)
-        atomic_write_text(run_dir / CONFIG_FILE,
-                          yaml.safe_dump(_config_record(run), sort_keys=False))
-    elif point.config.raw.get("n_timesteps") != hp.n_timesteps:
-        # --resume --timesteps N: the run's record says what it now runs to (everything was
-        # validated; nothing has been written before this)
-        record = dict(point.config.raw)
-        record["n_timesteps"] = hp.n_timesteps
-        record["hyperparams"][cfg.env_id]["n_timesteps"] = float(hp.n_timesteps)
-        atomic_write_text(run_dir / CONFIG_FILE, yaml.safe_dump(record, sort_keys=False))
-
     venv = make_training_env(cfg.env_id, hp.n_envs, cfg.seed, cfg.env_kwargs,
                              normalize=hp.normalize, normalize_kwargs=hp.normalize_kwargs,
                              info_keys=hooks.info_keys, wrap=hooks.wrap_env)
-    if point is not None:
-        model = load_model(point.model_path, point.config, env=venv, device=cfg.device)
-        model.tensorboard_log = str(run_dir / TENSORBOARD_DIR) if cfg.tensorboard else None
-        if point.stats is not None:
-            point.stats.apply_to(model.get_vec_normalize_env())
-        history, last_saved = point.evaluations, point.timesteps
-    else:
-        model = build_model(cfg, hp, venv, run_dir)
-        history, last_saved = [], None
-
-    label = cfg.algo.upper()
-    evaluator = HeldOutEvalCallback(cfg.env_id, {}, cfg.eval_freq, cfg.n_eval_episodes, history,
-                                    algo=cfg.algo, extras=hooks.evaluation_entries)
-    checkpointer = ResumableCheckpointCallback(run_dir, cfg.checkpoint_freq,
-                                               cfg.keep_checkpoints, evaluator, last_saved,
-                                               hooks=hooks)
-    cbs: list[BaseCallback] = [evaluator, checkpointer, *hooks.callbacks(venv)]
-    if cfg.progress_bar:
-        cbs.append(RunProgressBar(evaluator, label))
-    cbs.extend(callbacks or [])
-    if point is not None:
-        # last, after everything that seeds or draws: the RNGs as they were at the checkpoint
-        restore_train_state(model, point.state)
-
-    remaining = max(0, hp.n_timesteps - model.num_timesteps)
+    evaluator = None
     try:
+        # everything is built, loaded and restored before the first write
+        if point is not None:
+            model = load_model(point.model_path, point.config, env=venv, device=cfg.device)
+            model.tensorboard_log = str(run_dir / TENSORBOARD_DIR) if cfg.tensorboard else None
+            if point.stats is not None:
+                point.stats.apply_to(model.get_vec_normalize_env())
+            history, last_saved = point.evaluations, point.timesteps
+        else:
+            model = build_model(cfg, hp, venv, run_dir)
+            history, last_saved = [], None
+
+        label = cfg.algo.upper()
+        evaluator = HeldOutEvalCallback(cfg.env_id, {}, cfg.eval_freq, cfg.n_eval_episodes,
+                                        history, algo=cfg.algo,
+                                        extras=hooks.evaluation_entries)
+        checkpointer = ResumableCheckpointCallback(run_dir, cfg.checkpoint_freq,
+                                                   cfg.keep_checkpoints, evaluator, last_saved,
+                                                   hooks=hooks)
+        cbs: list[BaseCallback] = [evaluator, checkpointer, *hooks.callbacks(venv)]
+        if cfg.progress_bar:
+            cbs.append(RunProgressBar(evaluator, label))
+        cbs.extend(callbacks or [])
+        if point is not None:
+            # last, after everything that seeds or draws: the RNGs as they were at the
+            # checkpoint
+            _restore(model, point)
+        _write_record(run, run_dir)
+
+        remaining = max(0, hp.n_timesteps - model.num_timesteps)
         if remaining > 0:
             model.learn(total_timesteps=remaining, callback=CallbackList(cbs),
                         reset_num_timesteps=point is None, tb_log_name=label)
@@ -306,8 +347,36 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
         checkpointer.save(model)
     finally:
         venv.close()
-        evaluator.pool.close()
+        if evaluator is not None:
+            evaluator.pool.close()
     return run_dir
+
+
+def _restore(model: Any, point: ResumePoint) -> None:
+    """:func:`restore_train_state`, a state that does not fit the model or env refused as a
+    :class:`ModelLoadError` naming the checkpoint's state file."""
+    try:
+        restore_train_state(model, point.state)
+    except ModelLoadError as exc:
+        raise ModelLoadError(f"{state_path_for(point.model_path)}: {exc}") from exc
+    except Exception as exc:  # an entry of another shape, type or size than this run's
+        raise ModelLoadError(f"{state_path_for(point.model_path)} does not fit this run: "
+                             f"{one_line(exc)}; cannot resume") from exc
+
+
+def _write_record(run: Plan, run_dir: Path) -> None:
+    """``config.yml``: written for a fresh run; on a resume with another ``--timesteps``,
+    the budget it now runs to (everything was validated; nothing has been written before)."""
+    cfg, hp, point = run.config, run.hyperparams, run.point
+    if point is None:
+        clear_run(run_dir)  # --overwrite (the lock is held: nobody else writes here)
+        atomic_write_text(run_dir / CONFIG_FILE,
+                          yaml.safe_dump(_config_record(run), sort_keys=False))
+    elif point.config.raw.get("n_timesteps") != hp.n_timesteps:
+        record = dict(point.config.raw)
+        record["n_timesteps"] = hp.n_timesteps
+        record["hyperparams"][cfg.env_id]["n_timesteps"] = float(hp.n_timesteps)
+        atomic_write_text(run_dir / CONFIG_FILE, yaml.safe_dump(record, sort_keys=False))
 
 
 def save_final(model: Any, evaluator: HeldOutEvalCallback, run_dir: Path, env_id: str,

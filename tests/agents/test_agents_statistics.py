@@ -153,8 +153,13 @@ def test_aggregate_metrics_are_rliables(scores):
     assert agg["iqm"] > agg["mean"]
     # the same intervals as the one-statistic path (one bootstrap, same seed)
     assert agg["iqm_ci95"] == pytest.approx(list(stratified_bootstrap_ci(scores, iqm)), rel=1e-3)
-    one = aggregate_metrics(scores[:1])
-    assert one["iqm_ci95"] == [one["iqm"], one["iqm"]]
+    # no interval from fewer than 3 runs (from 2 a bootstrap gives their min-max)
+    for n in (1, 2):
+        few = aggregate_metrics(scores[:n])
+        assert few["n_runs"] == n and few["iqm"] == pytest.approx(iqm(scores[:n]))
+        assert all(few[f"{name}_ci95"] is None for name in ("iqm", "mean", "median",
+                                                             "optimality_gap"))
+    assert aggregate_metrics(scores[:3])["iqm_ci95"] is not None
 
 
 def test_probability_of_improvement():
@@ -169,6 +174,11 @@ def test_probability_of_improvement():
     assert same["ci95"][0] < 0.5 < same["ci95"][1]
     with pytest.raises(ValueError, match="same tasks"):
         probability_of_improvement(x, x[:, :3])
+    # no interval unless every resampled side has at least 3 runs
+    assert probability_of_improvement(x[:2], baseline)["ci95"] is None
+    assert probability_of_improvement(x, x[:2])["ci95"] is None
+    assert probability_of_improvement(baseline, baseline)["ci95"] is None
+    assert probability_of_improvement(x[:3], baseline)["ci95"] is not None
 
 
 def test_normalized_score_from_totals():

@@ -98,9 +98,10 @@ def test_pickled_vecnormalize_beside_a_genuine_model_is_never_unpickled(run_copy
     with pytest.raises(ModelLoadError, match="vecnormalize.json is missing"):
         load_trained_agent(run_copy / "model.zip")
     out = tmp_path / "report"
+    # evaluate.py scores SlopeTraction envs only: refused before the model is read
     assert evaluate.main(["--env", "Pendulum-v1", "--model", str(run_copy / "model.zip"),
                           "--output", str(out), "--episodes", "1"]) == 2
-    assert "vecnormalize.json is missing" in capsys.readouterr().err
+    assert "not a SlopeTraction env" in capsys.readouterr().err
     assert not marker.exists() and not out.exists()
 
 

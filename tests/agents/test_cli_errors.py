@@ -1,0 +1,85 @@
+"""Bad command-line input: one line on stderr naming the flag, exit code 2, no traceback,
+nothing written (each CLI's ``main`` run in-process)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import benchmark
+import evaluate
+import train
+from agents.sweep.matrix import Matrix
+
+CLIS = {"train": train, "evaluate": evaluate, "benchmark": benchmark}
+
+CASES = [
+    ("train", "--env", ["--env", "foo.bar:Baz-v0", "--hyperparams", "{cp}"]),
+    ("train", "--env", ["--env", "NoSuchEnv-v0"]),
+    ("train", "--env-kwargs", ["--env-kwargs", "nosuch=1"]),
+    ("train", "--env-kwargs", ["--env-kwargs", "slope=[1,"]),
+    ("train", "--eval-episodes", ["--eval-episodes", "0"]),
+    ("train", "--device", ["--device", "bogus"]),
+    ("train", "--env", ["--env", "CartPole-v1"]),
+    ("train", "--env", ["--env", "CartPole-v1", "--hyperparams", "{cp}"]),
+    ("train", "--output", ["--output", "{file}"]),
+    ("train", "--output", ["--output", "{file}/runs"]),
+    ("train", "--eval-freq", ["--eval-freq", "0"]),
+    ("train", "--eval-freq", ["--eval-freq", "-1"]),
+    ("train", "--checkpoint-freq", ["--checkpoint-freq", "0"]),
+    ("train", "--timesteps", ["--timesteps", "0"]),
+    ("evaluate", "--env-kwargs", ["--baselines", "random", "--env-kwargs", "slope=[1,"]),
+    ("evaluate", "--env", ["--baselines", "random", "--env", "CartPole-v1"]),
+    ("evaluate", "--env", ["--baselines", "random", "--env", "this:SlopeTraction-v0"]),
+    ("benchmark", "--output", ["--quick", "--output", "{file}"]),
+    ("benchmark", "--timesteps", ["--quick", "--timesteps", "-5"]),
+    ("benchmark", "--seeds", ["--quick", "--seeds", "-1"]),
+    ("benchmark", "--episodes", ["--quick", "--episodes", "0"]),
+]
+
+
+@pytest.mark.parametrize(("cli", "flag", "argv"), CASES,
+                         ids=[f"{c}-{' '.join(a)}" for c, _, a in CASES])
+def test_bad_input_is_one_line_naming_the_flag(cli, flag, argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a default output folder would land here
+    (tmp_path / "a_file").write_text("not a folder\n")
+    cp = tmp_path / "cp.yml"
+    cp.write_text("CartPole-v1:\n  n_envs: 1\n  n_timesteps: 64\n  policy: MlpPolicy\n"
+                  "foo.bar:Baz-v0:\n  n_envs: 1\n  n_timesteps: 64\n  policy: MlpPolicy\n")
+    argv = [a.format(file=tmp_path / "a_file", cp=cp) for a in argv]
+    out = tmp_path / "out"
+    if "--output" not in argv:
+        argv += ["--output", str(out)]
+    if cli == "train":
+        argv += ["--no-progress", "--no-tensorboard"]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert CLIS[cli].main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and "\n" not in err, err
+    assert err.startswith(f"{cli}.py: error: {flag}"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_default_algorithms_skip_those_without_the_task():
+    """``--tasks SlopeTraction-v0`` without ``--algos``: PPO-Lagrangian has no task there."""
+    m = Matrix.build(tasks=["SlopeTraction-v0"])
+    assert "ppo_lagrangian" not in m.algorithms and "ppo" in m.algorithms
+    assert "ppo_lagrangian" in Matrix.build(tasks=["SlopeTractionStable-v1"]).algorithms
+    with pytest.raises(ValueError, match="run on none of the tasks"):
+        Matrix.build(algorithms=["ppo_lagrangian"], tasks=["SlopeTraction-v0"])
+
+
+def test_the_matrix_refuses_bad_budgets_and_seeds():
+    with pytest.raises(ValueError, match="timesteps must be >= 1"):
+        Matrix.build(timesteps=-5, quick=True)
+    with pytest.raises(ValueError, match="seeds must be >= 0"):
+        Matrix.build(seeds=[-1], quick=True)
+
+
+def test_help_states_the_frequencies_are_at_least_one(capsys):
+    with pytest.raises(SystemExit):
+        train.main(["--help"])
+    text = capsys.readouterr().out
+    assert "--eval-freq" in text and "only the final evaluation" in text
+    assert Path(train.__file__).name == "train.py"
