@@ -4,7 +4,8 @@ missing, damaged or foreign.
 A run lives in ``<output_dir>/<algo>/<env_id>/seed_<seed>/`` (:func:`run_folder`)::
 
     .lock                   held (fcntl.flock) while a train() writes here: pid, host, start
-    config.yml              what was run (algo, env id, seed, timesteps, Zoo hyperparameters)
+    config.yml              what was run (algo, env id, seed, n_timesteps asked for and, once
+                            finished, trained_timesteps; Zoo hyperparameters)
     model.zip               the final model            (written when training completes)
     vecnormalize.json       its normalisation statistics, plain numbers
     evaluations.json        held-out evaluation history (normalised score vs timesteps)

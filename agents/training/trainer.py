@@ -36,6 +36,7 @@ from agents.config.hyperparams import (
     load_hyperparams,
     parse_hyperparams,
 )
+from agents.config.strict_yaml import load_yaml
 from agents.environments import (
     check_env_kwargs,
     check_training_seed,
@@ -345,6 +346,7 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
             return run_dir
         save_final(model, evaluator, run_dir, cfg.env_id, label)
         checkpointer.save(model)
+        _record_trained(run_dir, int(model.num_timesteps))
     finally:
         venv.close()
         if evaluator is not None:
@@ -364,6 +366,16 @@ def _restore(model: Any, point: ResumePoint) -> None:
                              f"{one_line(exc)}; cannot resume") from exc
 
 
+def _record_trained(run_dir: Path, steps: int) -> None:
+    """``config.yml`` records the steps trained beside the steps asked for (``n_timesteps``):
+    an algorithm trains in whole rollouts (PPO: n_steps x n_envs), so 100 000 asked can be
+    102 400 trained."""
+    path = run_dir / CONFIG_FILE
+    record = load_yaml(path.read_text(), str(path))
+    record["trained_timesteps"] = steps
+    atomic_write_text(path, yaml.safe_dump(record, sort_keys=False))
+
+
 def _write_record(run: Plan, run_dir: Path) -> None:
     """``config.yml``: written for a fresh run; on a resume with another ``--timesteps``,
     the budget it now runs to (everything was validated; nothing has been written before)."""
@@ -374,6 +386,7 @@ def _write_record(run: Plan, run_dir: Path) -> None:
                           yaml.safe_dump(_config_record(run), sort_keys=False))
     elif point.config.raw.get("n_timesteps") != hp.n_timesteps:
         record = dict(point.config.raw)
+        record.pop("trained_timesteps", None)  # written again when the run finishes
         record["n_timesteps"] = hp.n_timesteps
         record["hyperparams"][cfg.env_id]["n_timesteps"] = float(hp.n_timesteps)
         atomic_write_text(run_dir / CONFIG_FILE, yaml.safe_dump(record, sort_keys=False))

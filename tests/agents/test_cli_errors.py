@@ -7,12 +7,14 @@ from pathlib import Path
 
 import pytest
 
+import agents.datasets as datasets
 import benchmark
 import evaluate
 import train
 from agents.sweep.matrix import Matrix
 
-CLIS = {"train": train, "evaluate": evaluate, "benchmark": benchmark}
+CLIS = {"train": train, "evaluate": evaluate, "benchmark": benchmark, "datasets": datasets}
+PREFIX = {"datasets": "python -m agents.datasets"}
 
 CASES = [
     ("train", "--env", ["--env", "foo.bar:Baz-v0", "--hyperparams", "{cp}"]),
@@ -36,6 +38,19 @@ CASES = [
     ("benchmark", "--timesteps", ["--quick", "--timesteps", "-5"]),
     ("benchmark", "--seeds", ["--quick", "--seeds", "-1"]),
     ("benchmark", "--episodes", ["--quick", "--episodes", "0"]),
+    ("benchmark", "--tasks", ["--quick", "--tasks", "NoSuchEnv-v0"]),
+    ("benchmark", "--num-cpus", ["--quick", "--num-cpus", "0"]),
+    ("train", "--n-envs", ["--n-envs", "0"]),
+    ("train", "--keep-checkpoints", ["--keep-checkpoints", "0"]),
+    ("train", "--threads", ["--threads", "0"]),
+    ("train", "--seed", ["--seed", "-1"]),
+    ("train", "--env-kwargs", ["--env-kwargs", "model=TractionModel"]),
+    ("train", "--env-kwargs", ["--env-kwargs", "a=1", "a=2"]),
+    ("evaluate", "--episodes", ["--baselines", "random", "--episodes", "0"]),
+    ("evaluate", "--output", ["--baselines", "random", "--output", "{file}/eval"]),
+    ("datasets", "--env-kwargs", ["--dataset-id", "slope_env/t/x-v0", "--env-kwargs", "foo=1"]),
+    ("datasets", "--env", ["--dataset-id", "slope_env/t/x-v0", "--env", "this:X-v0"]),
+    ("datasets", "--episodes", ["--dataset-id", "slope_env/t/x-v0", "--episodes", "0"]),
 ]
 
 
@@ -49,15 +64,22 @@ def test_bad_input_is_one_line_naming_the_flag(cli, flag, argv, tmp_path, capsys
                   "foo.bar:Baz-v0:\n  n_envs: 1\n  n_timesteps: 64\n  policy: MlpPolicy\n")
     argv = [a.format(file=tmp_path / "a_file", cp=cp) for a in argv]
     out = tmp_path / "out"
-    if "--output" not in argv:
+    if "--output" not in argv and cli != "datasets":
         argv += ["--output", str(out)]
+    if cli == "datasets":
+        monkeypatch.setenv("MINARI_DATASETS_PATH", str(out))
     if cli == "train":
         argv += ["--no-progress", "--no-tensorboard"]
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("training started: the input was accepted")
+
+    monkeypatch.setattr("agents.training.trainer._train_locked", no_training)
     before = sorted(p.name for p in tmp_path.iterdir())
     assert CLIS[cli].main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "Traceback" not in err and "\n" not in err, err
-    assert err.startswith(f"{cli}.py: error: {flag}"), err
+    assert err.startswith(f"{PREFIX.get(cli, cli + '.py')}: error: {flag}"), err
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
 
 
