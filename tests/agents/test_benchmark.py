@@ -193,12 +193,14 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
         assert set(by) == {"greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random",
                            "ppo"}, task
         ppo = by["ppo"]
-        assert ppo["n_runs"] == len(matrix.seeds) and ppo["ci_over"] == "runs"
+        # the quick matrix's 2 seeds are too few for an interval over runs
+        assert ppo["n_runs"] == len(matrix.seeds) == 2 and ppo["ci_over"] == "n/a (n<3)"
         assert ppo["timesteps"] == matrix.timesteps["ppo"]
         for key in ("normalized_score", "gain_over_paper_rule", "steady_state_regret_N",
                     "mean_cost", "train_wall_time_s"):
-            lo, hi = ppo[key + "_ci95"]
-            assert lo <= ppo[key] <= hi, (task, key)
+            assert ppo[key] is not None and ppo[key + "_ci95"] is None, (task, key)
+        lo, hi = by["paper_rule"]["normalized_score_ci95"]  # a baseline's: over episodes
+        assert lo <= by["paper_rule"]["normalized_score"] <= hi
         assert by["untuned"]["normalized_score"] == pytest.approx(0.0)
         assert by["paper_rule"]["gain_over_paper_rule"] == pytest.approx(0.0)
     agg = results["aggregates"]["normalized_score"]
@@ -208,8 +210,14 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
             | set(results["constrained_tasks"])) == set(matrix.tasks)
     assert results["constrained_tasks"] == {"SlopeTractionStable-v1": 2.0}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
-    assert {"ppo,paper_rule", "greedy_oracle,ppo"} <= set(results["probability_of_improvement"])
+    pairs = set(results["probability_of_improvement"])
+    assert {"ppo,paper_rule", "greedy_oracle,ppo"} <= pairs
+    assert not {f"{y},{x}" for x, y in (p.split(",") for p in pairs)} & pairs  # each pair once
+    assert results["smoke_test"] is True
+    assert set(results["provenance"]["versions"]) >= {"slope_env", "gymnasium", "torch",
+                                                      "stable-baselines3", "numpy"}
     board = (out / "leaderboard.md").read_text()
+    assert "Smoke test — not for citation" in board and "n/a (n<3)" in board
     for task in matrix.tasks:
         assert f"## {task}" in board
     assert "IQM score" in board and "P(ppo > paper_rule)" in board
