@@ -217,8 +217,9 @@ def plot_poi(poi: dict[str, dict[str, Any]], path: Path) -> Path:
     plot_utils.plot_probability_of_improvement(points, cis, ax=ax, xticks=[0, 0.25, 0.5, 0.75,
                                                                           1.0])
     missing = any(v["ci95"] is None for v in poi.values())
+    # above rliable's "Algorithm X / Y" column headers
     ax.set_title("Probability of improvement, each pair once"
-                 + (f"\n({_NO_INTERVAL_NOTE})" if missing else ""), fontsize=11)
+                 + (f"\n({_NO_INTERVAL_NOTE})" if missing else ""), fontsize=11, pad=30)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)

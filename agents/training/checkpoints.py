@@ -216,6 +216,20 @@ def restore_env_state(venv: Any, arrays: dict[str, np.ndarray], values: dict[str
                 setattr(obj, name, tuple(restored) if isinstance(current, tuple) else restored)
             else:
                 _restore_array(obj, name, value)
+    _checks_done(objects.values())
+
+
+def _checks_done(objects: Any) -> None:
+    """Gymnasium's ``PassiveEnvChecker`` checks an env's first reset and steps once, keeping
+    the reset's (obs, info) to compare (not data this snapshot holds). A restored env is
+    mid-episode and was checked before the checkpoint: its checker is marked done, or its
+    first step would compare against a reset that never happened here."""
+    from gymnasium.wrappers import PassiveEnvChecker
+
+    for obj in objects:
+        if isinstance(obj, PassiveEnvChecker):
+            obj.checked_reset = obj.checked_step = obj.checked_data_reuse = True
+            obj._previous_data = None
 
 
 def _same_kind(current: Any, restored: Any) -> bool:

@@ -105,3 +105,51 @@ def test_help_states_the_frequencies_are_at_least_one(capsys):
     text = capsys.readouterr().out
     assert "--eval-freq" in text and "only the final evaluation" in text
     assert Path(train.__file__).name == "train.py"
+
+
+TINY_SLOPE = """\
+SlopeTraction-v0:
+  n_envs: 2
+  n_timesteps: 256
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  policy_kwargs: "dict(net_arch=[8])"
+"""
+
+
+def test_quick_evaluation_of_two_seeds(tmp_path, monkeypatch, capsys):
+    """``--timesteps 200`` trains whole rollouts (256 steps) and config.yml records both;
+    evaluate.py's default folder follows the algorithm, it draws every learner's policy
+    map, and its --quick report says it is a smoke test, with no interval from 2 runs and
+    the versions and commit recorded."""
+    import json
+
+    import yaml
+
+    monkeypatch.chdir(tmp_path)
+    hp = tmp_path / "hp.yml"
+    hp.write_text(TINY_SLOPE)
+    assert train.main(["--hyperparams", str(hp), "--seed", "0", "1", "--timesteps", "200",
+                       "--eval-freq", "128", "--eval-episodes", "1", "--no-progress",
+                       "--no-tensorboard"]) == 0
+    record = yaml.safe_load(Path("runs/ppo/SlopeTraction-v0/seed_0/config.yml").read_text())
+    assert record["n_timesteps"] == 200 and record["trained_timesteps"] == 256
+    assert evaluate.main(["--quick", "--episodes", "2", "--baselines", "paper_rule"]) == 0
+    out = Path("runs/ppo/SlopeTraction-v0/eval")
+    maps = sorted(p.name for p in out.glob("policy_map_*.png"))
+    assert maps == ["policy_map_greedy_oracle.png", "policy_map_ppo_seed_0.png",
+                    "policy_map_ppo_seed_1.png"]
+    report = json.loads((out / "report.json").read_text())
+    assert report["smoke_test"] is True and report["policy_map_grid"]["n_slopes"] == 5
+    assert report["provenance"]["versions"]["slope_env"]
+    assert report["aggregate"]["ppo"]["iqm_ci95"] is None
+    text = (out / "report.md").read_text()
+    assert "Smoke test — not for citation" in text and "n/a (n<3)" in text
+    capsys.readouterr()
+    # baselines only: not under any algorithm's folder
+    assert evaluate.main(["--quick", "--episodes", "1", "--baselines", "paper_rule",
+                          "--model"]) == 0
+    assert (Path("runs/eval/SlopeTraction-v0") / "report.json").is_file()

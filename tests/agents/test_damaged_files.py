@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from agent_helpers import max_difference, policy_parameters
 
 import benchmark
 import evaluate
@@ -255,12 +256,12 @@ def test_a_read_only_output_folder_is_one_line(cli, read_only, capsys):
 
 
 # ---------------------------------------------------------------------------- a full disk
-@pytest.mark.parametrize("full_at", [0, 2048])
+@pytest.mark.parametrize("full_at", [0, 1024])
 def test_a_full_disk_leaves_a_run_that_resume_finishes(full_at, tmp_path, pendulum_yaml,
                                                        monkeypatch, capsys):
     """The disk fills while checkpoint ``full_at`` is written: one line, exit 2; the folder
     keeps ``latest.json`` of the checkpoint before (none for the first), and ``--resume``
-    finishes the run."""
+    finishes the run with the parameters of an uninterrupted one."""
     import agents.training.checkpoints as checkpoints
 
     real = checkpoints.atomic_write
@@ -293,3 +294,7 @@ def test_a_full_disk_leaves_a_run_that_resume_finishes(full_at, tmp_path, pendul
     record = yaml.safe_load((run / "config.yml").read_text())
     assert (run / "model.zip").is_file()
     assert record["n_timesteps"] == 3072 and record["trained_timesteps"] == 3072
+    straight = tmp_path / "straight"
+    assert train.main([*argv[:3], str(straight), *argv[4:]]) == 0
+    assert max_difference(policy_parameters(run),
+                          policy_parameters(straight.joinpath(*RUN))) == 0.0
