@@ -153,3 +153,17 @@ def test_quick_evaluation_of_two_seeds(tmp_path, monkeypatch, capsys):
     assert evaluate.main(["--quick", "--episodes", "1", "--baselines", "paper_rule",
                           "--model"]) == 0
     assert (Path("runs/eval/SlopeTraction-v0") / "report.json").is_file()
+
+
+def test_an_entry_sb3_cannot_build_leaves_no_folder(tmp_path, capsys):
+    """The model is built before config.yml is written: a hyperparameter value SB3 refuses
+    is one line naming the file, and the run folder this call created is gone again."""
+    hp = tmp_path / "hp.yml"
+    hp.write_text(TINY_SLOPE.replace("batch_size: 64", "batch_size: 1"))
+    out = tmp_path / "out"
+    assert train.main(["--hyperparams", str(hp), "--output", str(out), "--no-progress",
+                       "--no-tensorboard"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and "\n" not in err, err
+    assert err.startswith(f"train.py: error: {hp}: the SlopeTraction-v0 entry does not build")
+    assert not out.exists()
