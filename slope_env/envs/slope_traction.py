@@ -420,6 +420,8 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         """Interpolate (or solve) at the current state: reward, terminated, info and the
         body pitch."""
         s = self.setup
+        if s.pool is not None:  # the soil's rows (set by a reset or a restored state)
+            s.pool.table(self._soil)
         slope, slip, e, h = self.slope, self.slip_ratio, self.eccentricity, self.hook_height
         v = self._scalar(slope, slip, e, h, self._offset)
         infeasible = (exact_channels(s, v, self._soil, slope, slip, e, h) if s.exact

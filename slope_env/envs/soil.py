@@ -67,7 +67,10 @@ class SoilPool:
     ``flat`` stacks every member's table on one axis, so a vector env can interpolate
     all its copies, each on its own soil, in one call (``offset = k * n_nodes``).
     ``flat_of(table, model)`` gives the rows a member contributes (default: the table's
-    own ``flat``; an env passes one with its task's optimum).
+    own ``flat``; an env passes one with its task's optimum). A member's rows are zero
+    until its table is built (``built[k]``): an env calls :meth:`ensure` with the soils of
+    the copies it interpolates at every step, so a state put back from elsewhere (a
+    checkpoint restored mid-episode) finds its soils' rows in place.
     """
 
     def __init__(self, soils: list[tuple[Any, Any]], model_factory: Callable[[Any, Any], Any],
@@ -79,6 +82,7 @@ class SoilPool:
         self.grid = grid
         self.models = [model_factory(f, r) for f, r in soils]
         self.tables: list[ResponseTable | None] = [None] * len(soils)
+        self.built = np.zeros(len(soils), dtype=bool)
         self.flat_of = flat_of or _own_flat
         self.n_nodes = int(np.prod(grid.shape))
         self.flat = np.zeros((len(soils) * self.n_nodes, len(CHANNELS)))
@@ -96,10 +100,15 @@ class SoilPool:
             rows = self.flat_of(t, self.models[k])
             self.flat[k * self.n_nodes:(k + 1) * self.n_nodes] = rows
             self.interpolator.refresh(k)
+            self.built[k] = True
         return t
 
     def ensure(self, ks) -> None:
-        for k in set(int(v) for v in np.atleast_1d(ks)):
+        """Build the tables of the members ``ks`` (an index or an array) not built yet."""
+        ks = np.atleast_1d(ks)
+        if self.built[ks].all():  # every step: one gather when nothing is missing
+            return
+        for k in set(int(v) for v in ks):
             self.table(k)
 
 

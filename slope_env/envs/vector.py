@@ -352,6 +352,8 @@ class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
         """Interpolate (or solve) at every copy's state: reward, terminated, info and the
         body pitch."""
         s = self.setup
+        if s.pool is not None:  # the copies' soils (set by a reset or a restored state)
+            s.pool.ensure(self.soil_index)
         state = self._x.copy()  # the info arrays must not change with later steps
         v = self._interp.batch4(state, self._offset if s.pool is not None else 0)
         infeasible = (exact_channels(s, v, self.soil_index, *state) if s.exact

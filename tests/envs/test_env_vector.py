@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import pickle
 
 import gymnasium as gym
@@ -192,3 +193,37 @@ def test_sb3_ppo_learns_a_few_steps():
 def test_vector_env_equals_single_envs_with_log_uniform_slip_steps():
     _compare("SlopeTraction-v0", AutoresetMode.NEXT_STEP, steps=80, n=3, slip_mode="log_steps",
              slip_range=(0.03, 0.45))
+
+
+def _state_of(env) -> dict:
+    """The env's episode state (everything but its configuration)."""
+    return {k: copy.deepcopy(v) for k, v in vars(env).items()
+            if k not in ("setup", "_interp", "_renderer")}
+
+
+@pytest.mark.parametrize("vector", [True, False])
+def test_a_random_soil_state_put_into_a_fresh_process_finds_its_soils(vector):
+    """A state restored mid-episode (a checkpoint's) steps as the env it came from,
+    though the fresh process's soil pool has built none of its soils' tables yet."""
+    from slope_env.envs import table
+
+    def make():
+        if vector:
+            return gym.make_vec("SlopeTractionRandomSoil-v0", num_envs=4,
+                                vectorization_mode="vector_entry_point")
+        return gym.make("SlopeTractionRandomSoil-v0").unwrapped
+
+    a = make()
+    a.reset(seed=11)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (6, 4, 2) if vector else (6, 2)).astype(np.float32)
+    for act in actions[:3]:
+        a.step(act)
+    table.clear_memory("pool")  # as in a new process: no member's table built
+    b = make()
+    assert all(t is None for t in b.setup.pool.tables)
+    vars(b).update(_state_of(a))
+    for act in actions[3:]:
+        got, want = b.step(act), a.step(act)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
