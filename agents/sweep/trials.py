@@ -36,7 +36,7 @@ from agents.sweep.ledger import (
 )
 from agents.sweep.matrix import BASELINE_NAMES, Matrix, is_slope_task
 from agents.training.train_config import TrainConfig
-from agents.training.trainer import train
+from agents.training.trainer import RunFinished, train
 from slope_env.atomic import atomic_write_text
 
 
@@ -90,6 +90,8 @@ def _train(matrix: Matrix, trial: dict[str, Any], out: Path) -> Path:
     if latest_path(cfg.run_dir()).is_file():
         try:
             return train(train_config(matrix, trial, out, resume=True))
+        except RunFinished:  # killed after the training, before the ledger record
+            return cfg.run_dir()
         except Exception:  # noqa: BLE001 - a damaged checkpoint: start the run again
             pass
     return train(train_config(matrix, trial, out, overwrite=True))

@@ -1,0 +1,94 @@
+"""A benchmark trial SIGKILLed mid-training and started again gives the record, and so the
+leaderboard, of a trial that ran straight through (the random-soil task: its training
+copies' soils are restored mid-episode)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from agents.sweep.leaderboard import gather
+from agents.sweep.ledger import ledger_path, read_ledger
+from agents.sweep.matrix import Matrix
+from agents.sweep.trials import run_trial
+
+ROOT = Path(__file__).resolve().parents[2]
+TASK = "SlopeTractionRandomSoil-v0"
+#: 4 copies x 64 steps a rollout (the task's Zoo entry), checkpoints every 256 steps
+MATRIX = Matrix(algorithms=["ppo"], tasks=[TASK], seeds=[0], timesteps={"ppo": 768},
+                n_envs={"ppo": 4}, n_episodes=5, n_blocks=5, eval_freq=10**9,
+                checkpoint_freq=256, n_eval_episodes=2, quick=True)
+
+#: ``run_trial`` of the learner trial, SIGKILLed by its own training at step 600.
+KILLER = """\
+import os, signal, sys
+sys.path.insert(0, {root!r})
+from pathlib import Path
+from stable_baselines3.common.callbacks import BaseCallback
+import agents.sweep.trials as trials
+from agents.sweep.matrix import Matrix
+
+class KillAt(BaseCallback):
+    def _on_step(self):
+        if self.num_timesteps >= 600:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return True
+
+original = trials.train
+trials.train = lambda cfg, callbacks=None: original(cfg, callbacks=[KillAt()])
+matrix = Matrix(**{matrix!r})
+trials.run_trial(matrix.trials()[1], matrix, Path({out!r}))
+"""
+
+UNTIMED = ("wall_time_s", "train_wall_time_s", "eval_wall_time_s", "run_dir")
+
+
+def _scores(out: Path) -> dict:
+    """The leaderboard's rows and aggregates without wall times."""
+    res = gather(MATRIX, out, n_resamples=200)
+    rows = {r["agent"]: {k: v for k, v in r.items() if "wall_time" not in k}
+            for r in res["tasks"][TASK]}
+    for row in rows.values():
+        row.get("per_run", {}).pop("train_wall_time_s", None)
+    return json.loads(json.dumps({"rows": rows, "aggregates": res["aggregates"]},
+                                 default=lambda o: o.tolist()))
+
+
+def test_a_sigkilled_trial_restarted_scores_as_one_run_straight(tmp_path):
+    straight, killed = tmp_path / "a", tmp_path / "b"
+    baselines, learner = MATRIX.trials()
+    run_trial(baselines, MATRIX, straight)
+    killed.mkdir()
+    (killed / "trials").mkdir()
+    shutil.copy(ledger_path(straight, baselines["key"]), ledger_path(killed, baselines["key"]))
+    proc = subprocess.run([sys.executable, "-c", KILLER.format(
+        root=str(ROOT), matrix=MATRIX.to_dict(), out=str(killed))],
+        cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == -signal.SIGKILL, proc.stdout + proc.stderr
+    assert read_ledger(killed, learner["key"]) is None  # killed mid-training
+    run_dir = killed / "runs" / "ppo" / TASK / "seed_0"
+    assert json.loads((run_dir / "checkpoints" / "latest.json").read_text())["timesteps"] == 512
+    resumed = run_trial(learner, MATRIX, killed)
+    whole = run_trial(learner, MATRIX, straight)
+    for record in (resumed, whole):
+        for key in UNTIMED:
+            record.pop(key)
+    assert resumed == whole
+    assert _scores(killed) == _scores(straight)
+
+
+def test_a_trial_killed_after_its_training_is_scored_not_trained_again(tmp_path):
+    """Killed between the end of training and its ledger record: the restart scores the
+    finished run (``--resume`` of it has nothing to do) instead of training it again."""
+    learner = MATRIX.trials()[1]
+    first = run_trial(learner, MATRIX, tmp_path)
+    model = Path(first["run_dir"]) / "model.zip"
+    written = model.stat().st_mtime_ns
+    ledger_path(tmp_path, learner["key"]).unlink()  # as if killed before the record
+    again = run_trial(learner, MATRIX, tmp_path)
+    assert model.stat().st_mtime_ns == written
+    assert again["agents"] == first["agents"]
