@@ -6,6 +6,7 @@ state beside each checkpoint - the envs' internal state (:func:`capture_env_stat
 
 from __future__ import annotations
 
+import inspect
 import json
 import random
 import zipfile
@@ -188,10 +189,15 @@ def restore_env_state(venv: Any, arrays: dict[str, np.ndarray], values: dict[str
         for name, value in entries.items():
             attr = name.split("[")[0].split("{")[0]
             declared = getattr(type(obj), attr, None)
-            if attr.startswith("__") or callable(declared) or isinstance(declared, property):
-                # data attributes only: a file cannot shadow a method or a property
+            unknown = attr not in vars(obj) and not hasattr(type(obj), attr)
+            if (attr.startswith("__") or callable(declared) or isinstance(declared, property)
+                    or (unknown and _reaches(obj, attr))):
+                # data attributes only: a file cannot shadow a method or a property, nor a
+                # name a wrapper forwards inwards (``wrapper.weight`` is the env's)
                 raise ModelLoadError(f"the checkpoint's env state names {path}.{attr}, "
                                      "which is not a data attribute of this env")
+            if attr in _settings(obj):
+                _check_setting(path, obj, attr, name, value)
             if isinstance(value, dict) and "generator" in value:
                 _restore_generator(obj, name, value["generator"])
             elif isinstance(value, dict) and "generators" in value:
@@ -211,6 +217,46 @@ def restore_env_state(venv: Any, arrays: dict[str, np.ndarray], values: dict[str
                 setattr(obj, name, tuple(restored) if isinstance(current, tuple) else restored)
             else:
                 _restore_array(obj, name, value)
+
+
+def _reaches(obj: Any, attr: str) -> bool:
+    """Whether ``obj.attr`` already means something (a name its ``__getattr__`` forwards
+    to a wrapped env)."""
+    try:
+        getattr(obj, attr)
+    except Exception:  # noqa: BLE001 - AttributeError, or a wrapper's own error
+        return False
+    return True
+
+
+def _settings(obj: Any) -> set[str]:
+    """The attributes that hold what ``obj`` was built with: its constructor's keywords,
+    as named or with a leading underscore (``TimeLimit``'s ``_max_episode_steps``), and the
+    copy count. They come from ``config.yml``, not from the state file."""
+    try:
+        params = inspect.signature(type(obj).__init__).parameters.values()
+    except (TypeError, ValueError):
+        params = []
+    names = {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    names -= {"self", *_FOLLOW}
+    return {"num_envs"} | names | {"_" + n for n in names}
+
+
+def _check_setting(path: str, obj: Any, attr: str, name: str, value: Any) -> None:
+    """A state entry may repeat a setting of the freshly built env, never change it."""
+    current = getattr(obj, attr)
+    if isinstance(value, dict) and "value" in value:
+        same = _plain(current) == value["value"]
+        shown = value["value"]
+    elif isinstance(value, np.ndarray) and name == attr:
+        same = isinstance(current, np.ndarray) and np.array_equal(current, value)
+        shown = value.tolist() if value.size <= 8 else f"an array of shape {value.shape}"
+    else:
+        same, shown = False, type(value).__name__
+    if not same:
+        raise ModelLoadError(f"the checkpoint's env state sets {path}.{attr} = {shown!r}, but "
+                             f"the env config.yml builds has {_plain(current)!r}; refusing "
+                             "to resume with settings other than the run's")
 
 
 _BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")

@@ -332,7 +332,10 @@ class LagrangianHooks(TrainingHooks):
         return LagrangianRewardWrapper(venv, cost_key="cost")
 
     def callbacks(self, venv: VecEnv) -> list[BaseCallback]:
-        self.callback.wrapper = find_lagrangian_wrapper(venv)
+        wrapper = find_lagrangian_wrapper(venv)
+        # the multiplier resumed from the checkpoint at once (a state file repeats it)
+        wrapper.lagrange_multiplier = self.callback.lagrange_multiplier
+        self.callback.wrapper = wrapper
         return [self.callback]
 
     def state_dict(self) -> dict[str, Any]:

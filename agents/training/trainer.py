@@ -120,6 +120,11 @@ def _resume_point(cfg: TrainConfig, run_dir: Path) -> ResumePoint:
         raise ModelLoadError(f"nothing to resume in {run_dir}: no {CONFIG_FILE} "
                              "(start without --resume)")
     config = read_run_config(config_path, n_timesteps=cfg.total_timesteps)
+    if "cache_dir" in config.env_kwargs:
+        raise ModelLoadError(
+            f"{config_path}: env_kwargs.cache_dir is not taken from a run folder (it would "
+            "point the table cache at another folder); delete it to resume, and pass "
+            "--env-kwargs cache_dir=... to use a cache of your own")
     if config.algo != cfg.algo or config.env_id != cfg.env_id:
         raise ModelLoadError(f"{config_path} records {config.algo} on {config.env_id}, not "
                              f"{cfg.algo} on {cfg.env_id}")
@@ -163,9 +168,12 @@ def plan(cfg: TrainConfig, run_dir: Path, locked: bool = False) -> Plan:
                 f"{point.config.hyperparams.n_timesteps} steps); nothing to resume "
                 "(pass a larger --timesteps to train on)"
             )
-        # resume with the env keywords and seed the run started with
-        config = dataclasses.replace(cfg, env_kwargs=dict(point.config.env_kwargs),
-                                     seed=point.config.seed)
+        # resume with the env keywords and seed the run started with (the table cache
+        # folder is the caller's, never the run folder's)
+        env_kwargs = dict(point.config.env_kwargs)
+        if cfg.env_kwargs and "cache_dir" in cfg.env_kwargs:
+            env_kwargs["cache_dir"] = cfg.env_kwargs["cache_dir"]
+        config = dataclasses.replace(cfg, env_kwargs=env_kwargs, seed=point.config.seed)
         hooks = make_hooks(config, point.config.hyperparams)
         if point.extra_state is not None:
             try:  # checked now, before anything is written
@@ -204,6 +212,9 @@ def _config_record(run: Plan) -> dict[str, Any]:
 
     cfg, hp = run.config, run.hyperparams
     raw = {k: (float(v) if k == "n_timesteps" else v) for k, v in hp.raw.items()}
+    # the table cache folder is this machine's: not part of the run (a resume refuses it)
+    env_kwargs = {k: v for k, v in (cfg.env_kwargs or {}).items() if k != "cache_dir"}
+    cfg = dataclasses.replace(cfg, env_kwargs=env_kwargs)
     return {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -211,7 +222,7 @@ def _config_record(run: Plan) -> dict[str, Any]:
         "n_envs": hp.n_envs,
         "n_timesteps": hp.n_timesteps,
         "normalize": hp.normalize,
-        "env_kwargs": dict(cfg.env_kwargs or {}),
+        "env_kwargs": env_kwargs,
         "hyperparams_file": str(cfg.hyperparams_file or default_hyperparams_file(cfg.algo)),
         "hyperparams": {cfg.env_id: raw},  # Zoo format: reusable as a hyperparameter file
         "train_config": {k: (str(v) if isinstance(v, Path) else v)
@@ -257,13 +268,6 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
         clear_run(run_dir)  # --overwrite (the lock is held: nobody else writes here)
         atomic_write_text(run_dir / CONFIG_FILE,
                           yaml.safe_dump(_config_record(run), sort_keys=False))
-    elif point.config.raw.get("n_timesteps") != hp.n_timesteps:
-        # --resume --timesteps N: the run's record says what it now runs to (everything was
-        # validated; nothing has been written before this)
-        record = dict(point.config.raw)
-        record["n_timesteps"] = hp.n_timesteps
-        record["hyperparams"][cfg.env_id]["n_timesteps"] = float(hp.n_timesteps)
-        atomic_write_text(run_dir / CONFIG_FILE, yaml.safe_dump(record, sort_keys=False))
 
     venv = make_training_env(cfg.env_id, hp.n_envs, cfg.seed, cfg.env_kwargs,
                              normalize=hp.normalize, normalize_kwargs=hp.normalize_kwargs,
@@ -290,7 +294,20 @@ def _train_locked(run: Plan, run_dir: Path, callbacks: list[BaseCallback] | None
     cbs.extend(callbacks or [])
     if point is not None:
         # last, after everything that seeds or draws: the RNGs as they were at the checkpoint
-        restore_train_state(model, point.state)
+        # (a state that does not fit the env config.yml builds is refused here, before the
+        # run folder is written to)
+        try:
+            restore_train_state(model, point.state)
+        except ModelLoadError:
+            venv.close()
+            evaluator.pool.close()
+            raise
+        if point.config.raw.get("n_timesteps") != hp.n_timesteps:
+            # --resume --timesteps N: the run's record says what it now runs to
+            record = dict(point.config.raw)
+            record["n_timesteps"] = hp.n_timesteps
+            record["hyperparams"][cfg.env_id]["n_timesteps"] = float(hp.n_timesteps)
+            atomic_write_text(run_dir / CONFIG_FILE, yaml.safe_dump(record, sort_keys=False))
 
     remaining = max(0, hp.n_timesteps - model.num_timesteps)
     try:
