@@ -15,14 +15,17 @@ probability_of_improvement.png. Logic: agents/sweep/.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
 
 from agents.runs.files import ModelLoadError
+from agents.runs.lock import RunLockedError
 from agents.sweep.leaderboard import write_results
+from agents.sweep.ledger import sweep_lock
 from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms, registered_tasks
-from agents.sweep.ray_tune import run_sweep
+from agents.sweep.ray_tune import check_address, run_sweep
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -65,19 +68,24 @@ def main(argv: list[str] | None = None) -> int:
                     raise ValueError(f"unknown task {task!r}; registered: {known}")
         matrix = Matrix.build(args.algos, args.tasks, args.seeds, args.timesteps, args.episodes,
                               quick=args.quick)
+        if args.address and not args.gather_only:
+            check_address(args.address)
     except ValueError as exc:
         print(f"benchmark.py: error: {exc}", file=sys.stderr)
         return 2
     out = args.output or Path("runs/benchmark") / ("quick" if args.quick else "default")
     sweep = {"errors": []}
-    if not args.gather_only:
-        try:
-            sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
-                              overwrite=args.overwrite)
-        except (ValueError, ModelLoadError) as exc:
-            print(f"benchmark.py: error: {exc}", file=sys.stderr)
-            return 2
-    written = write_results(matrix, out)
+    # a SIGTERM unwinds like Ctrl-C: the sweep's exit path shuts its Ray down
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+    try:
+        with sweep_lock(out):
+            if not args.gather_only:
+                sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
+                                  overwrite=args.overwrite)
+            written = write_results(matrix, out)
+    except (ValueError, ModelLoadError, RunLockedError) as exc:
+        print(f"benchmark.py: error: {exc}", file=sys.stderr)
+        return 2
     print((out / "leaderboard.md").read_text())
     print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     if sweep["errors"]:

@@ -1,4 +1,5 @@
-"""The lock a ``train()`` holds on its run folder while it writes there (:class:`RunLock`)."""
+"""The lock a ``train()`` holds on its run folder while it writes there, and a sweep on its
+sweep folder (:class:`RunLock`)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ def _open_no_follow(path: Path, flags: int) -> int:
 
 
 class RunLockedError(RuntimeError):
-    """Another ``train()`` holds the run folder's lock."""
+    """Another process holds the folder's lock (a ``train()`` its run folder, a
+    ``benchmark.py`` its sweep folder)."""
 
 
 class RunLock:
@@ -33,9 +35,15 @@ class RunLock:
     blocks a later run. The file's content (pid, host, start time) is for the message only.
     """
 
-    def __init__(self, run_dir: Path):
+    #: What the refusal suggests instead.
+    advice = ("wait for it to finish or use another --seed/--output (--overwrite does not "
+              "break the lock)")
+
+    def __init__(self, run_dir: Path, advice: str | None = None):
         self.path = Path(run_dir) / LOCK_FILE
         self._fd: int | None = None
+        if advice is not None:
+            self.advice = advice
 
     @staticmethod
     def holder(path: Path) -> str:
@@ -62,10 +70,9 @@ class RunLock:
         finally:
             os.close(fd)  # closing drops the probe's lock
 
-    @staticmethod
-    def _message(path: Path) -> str:
-        return (f"{path.parent} is being written by {RunLock.holder(path)}; wait for it to "
-                "finish or use another --seed/--output (--overwrite does not break the lock)")
+    @classmethod
+    def _message(cls, path: Path, advice: str | None = None) -> str:
+        return f"{path.parent} is being written by {cls.holder(path)}; {advice or cls.advice}"
 
     def acquire(self) -> RunLock:
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -74,7 +81,7 @@ class RunLock:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise RunLockedError(self._message(self.path)) from None
+            raise RunLockedError(self._message(self.path, self.advice)) from None
         info = {"pid": os.getpid(), "host": socket.gethostname(),
                 "started": datetime.datetime.now().isoformat(timespec="seconds"),
                 "command": " ".join(os.sys.argv)[:200]}

@@ -36,8 +36,25 @@ from slope_env.atomic import atomic_write_text
 
 
 # ---------------------------------------------------------------------------- gathering
-def _records(matrix: Matrix, out: Path) -> dict[str, dict[str, Any]]:
-    return {t["key"]: r for t in matrix.trials() if (r := read_ledger(out, t["key"]))}
+def _records(matrix: Matrix, out: Path, replay: bool = True
+             ) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
+    """The ledger's records that check (:func:`~agents.sweep.trials.replay_problem`: one
+    suite episode of each agent replayed; ``replay=False``: their form only), and why the
+    others do not."""
+    from agents.sweep.trials import replay_problem
+
+    rng = np.random.default_rng()  # the episode replayed is not known in advance
+    records, rejected = {}, {}
+    for trial in matrix.trials():
+        record = read_ledger(out, trial["key"], matrix)
+        if record is None:
+            continue
+        problem = replay_problem(record, matrix, out, rng) if replay else None
+        if problem is None:
+            records[trial["key"]] = record
+        else:
+            rejected[trial["key"]] = problem
+    return records, rejected
 
 
 def _arr(run: dict[str, Any], key: str) -> np.ndarray:
@@ -146,12 +163,14 @@ def score_top(task: str, oracle_run: dict[str, Any]) -> dict[str, Any]:
     return {"returns": [b.lower for b in bounds], "upper": [b.upper for b in bounds]}
 
 
-def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
-           ) -> dict[str, Any]:
+def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
+           replay: bool = True) -> dict[str, Any]:
     """Leaderboard rows per task, rliable aggregates, profiles and probabilities of
-    improvement, from the ledger (missing trials are listed, not guessed)."""
+    improvement, from the ledger (missing trials are listed, not guessed; a record that
+    does not check is listed in ``rejected_trials`` and left out). ``replay=False`` skips
+    replaying a suite episode of each record (records written by hand, in tests)."""
     out = Path(out)
-    records = _records(matrix, out)
+    records, rejected = _records(matrix, out, replay)
     tasks: dict[str, list[dict[str, Any]]] = {}
     normalised_tasks: list[str] = []
     limits = {task: task_cost_limit(task) for task in matrix.tasks}
@@ -234,6 +253,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
             "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
             "performance_profiles": profiles, "missing_trials": missing,
+            "rejected_trials": rejected,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
 
 
@@ -335,9 +355,14 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
             lines.append(f"- P({x} > {y}) = {p['probability']:.3f} "
                          f"[{p['ci95'][0]:.3f}, {p['ci95'][1]:.3f}]")
         lines.append("")
-    if results["missing_trials"]:
-        lines += ["Trials not finished (not in the ledger): "
-                  + ", ".join(results["missing_trials"]), ""]
+    rejected = results.get("rejected_trials", {})
+    missing = [k for k in results["missing_trials"] if k not in rejected]
+    if missing:
+        lines += ["Trials not finished (not in the ledger): " + ", ".join(missing), ""]
+    if rejected:
+        lines += ["Trials whose ledger record does not check (a suite episode replayed gives "
+                  "another result; left out; delete the record to run the trial again): "
+                  + "; ".join(f"{k}: {why}" for k, why in rejected.items()), ""]
     if sweeps:
         total = sum(s.get("wall_time_s") or 0.0 for s in sweeps)
         lines += ["## Sweeps", "",

@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from agents.runs.files import check_no_symlinks, symlink_error
-from agents.sweep.matrix import Matrix
+from agents.runs.lock import RunLock
+from agents.sweep.matrix import BASELINE_NAMES, Matrix
 from slope_env.atomic import atomic_write_text
 
 LEDGER_DIR = "trials"
@@ -34,22 +35,78 @@ LEADERBOARD_FILE = "leaderboard.md"
 SWEEPS_FILE = "sweeps.json"
 
 
+def sweep_lock(out: Path) -> RunLock:
+    """The sweep folder's lock (``<output>/.lock``), held by one ``benchmark.py`` while it
+    runs trials or writes the leaderboard: a second one on the same folder is refused."""
+    return RunLock(out, advice="wait for it to finish or pass another --output")
+
+
 def ledger_path(out: Path, key: str) -> Path:
     return Path(out) / LEDGER_DIR / (key.replace("/", "__") + ".json")
 
 
-def read_ledger(out: Path, key: str) -> dict[str, Any] | None:
-    """The finished trial's record, or None (missing, or not a complete record)."""
+#: The per-episode arrays of an agent's suite record (``trials._suite_record``).
+EPISODE_FIELDS = ("returns", "mean_regret", "steady_regret", "ramp_steps", "costs", "lengths",
+                  "violation_steps")
+
+
+def read_ledger(out: Path, key: str, matrix: Matrix | None = None) -> dict[str, Any] | None:
+    """The finished trial's record, or None (missing, or not a complete record: see
+    :func:`record_problem`; with ``matrix``, also not a record of that matrix's trial)."""
     path = ledger_path(out, key)
     try:
         record = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    return record if record.get("key") == key and record.get("status") == "done" else None
+    if not isinstance(record, dict) or record.get("key") != key:
+        return None
+    return record if record_problem(record, matrix) is None else None
+
+
+def record_problem(record: dict[str, Any], matrix: Matrix | None = None) -> str | None:
+    """What makes ``record`` not the result of a finished trial (None: nothing): not
+    ``"status": "done"``, agents other than the trial's, per-episode arrays of another
+    length than its suite, a non-finite return. With ``matrix``: a trial, suite size or
+    agent set other than the matrix's. (Whether the numbers are the agents' is
+    :func:`agents.sweep.trials.replay_problem`'s check.)"""
+    if record.get("status") != "done":
+        return "not finished"
+    trial = None
+    if matrix is not None:
+        trial = next((t for t in matrix.trials() if t["key"] == record.get("key")), None)
+        if trial is None:
+            return "not a trial of this matrix"
+        if any(record.get(k) != v for k, v in trial.items()):
+            return "its trial's fields differ from the matrix's"
+        if record.get("n_episodes") != matrix.n_episodes:
+            return f"{record.get('n_episodes')!r} suite episodes, not {matrix.n_episodes}"
+    n = record.get("n_episodes")
+    agents = record.get("agents")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1 or not isinstance(agents, dict):
+        return "no suite results"
+    if trial is not None and trial["kind"] == "learner" and set(agents) != {trial["algo"]}:
+        return f"agents {sorted(agents)}, not [{trial['algo']!r}]"
+    if trial is not None and trial["kind"] == "baselines" and agents and set(agents) != set(
+            BASELINE_NAMES):
+        return f"agents {sorted(agents)}, not the baselines"
+    for name, run in agents.items():
+        if not isinstance(run, dict):
+            return f"{name}: no suite results"
+        for field in EPISODE_FIELDS:
+            values = run.get(field)
+            if not isinstance(values, list) or len(values) != n:
+                return f"{name}: {field} is not a list of {n} episodes"
+        try:
+            returns = np.asarray(run["returns"], dtype=np.float64)
+        except (TypeError, ValueError):
+            return f"{name}: returns are not numbers"
+        if not np.isfinite(returns).all():
+            return f"{name}: a return is not finite"
+    return None
 
 
 def pending_trials(matrix: Matrix, out: Path) -> list[dict[str, Any]]:
-    return [t for t in matrix.trials() if read_ledger(out, t["key"]) is None]
+    return [t for t in matrix.trials() if read_ledger(out, t["key"], matrix) is None]
 
 
 def append_attempt(out: Path, key: str, line: str) -> None:

@@ -4,8 +4,11 @@ loopback interface or on a running cluster, recorded in ``sweeps.json``."""
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
+import socket
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -23,7 +26,9 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     ``address=None``: an embedded local Ray (``ray.init(address="local",
     num_cpus=num_cpus or os.cpu_count())``); otherwise the running cluster at ``address``.
     """
-    if not address:
+    if address:
+        check_address(address)
+    else:
         _loopback_only()
     import ray
     from ray import tune
@@ -49,6 +54,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
             ray.init(address=address, log_to_driver=False)
         else:
             _init_local_ray(ray, num_cpus or os.cpu_count() or 1)
+        atexit.register(ray.shutdown)  # any exit of the driver's that runs Python's exit path
         sweep["ray"] = {"address": address or "embedded",
                         "nodes": sum(1 for n in ray.nodes() if n.get("Alive")),
                         "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
@@ -57,7 +63,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
             tuner = tune.Tuner(
                 tune.with_resources(tune_trainable, {"cpu": 1}),
                 param_space={"trial": tune.grid_search(pending), "matrix": matrix.to_dict(),
-                             "out": str(out)},
+                             "out": str(out), "driver": driver_identity()},
                 run_config=tune.RunConfig(
                     name=f"sweep-{time.strftime('%Y%m%d-%H%M%S')}",
                     storage_path=str(out / TUNE_DIR), verbose=verbose,
@@ -72,6 +78,68 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     sweep["finished"] = True
     write_json(history_path, [*history, sweep])
     return sweep
+
+
+#: Seconds a connection to ``--address`` may take before the sweep gives up.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def check_address(address: str) -> None:
+    """Refuse an ``--address`` nothing answers at, within :data:`CONNECT_TIMEOUT_S` (Ray's
+    own connection retries for minutes). ``auto`` is left to Ray (it fails at once when no
+    cluster runs here)."""
+    if address == "auto":
+        return
+    target = address.split("://", 1)[-1]
+    host, sep, port = target.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ValueError(f"--address {address!r}: expected HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ValueError(f"--address {address!r}: no Ray cluster answers there ({exc})") from None
+
+
+def driver_identity() -> dict[str, Any]:
+    """This process as a trial can check it is still alive: host, pid and start time."""
+    return {"host": socket.gethostname(), "pid": os.getpid(), "start": _start_time(os.getpid())}
+
+
+def _start_time(pid: int) -> str | None:
+    """The process's start time in clock ticks since boot (``/proc``), or None."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[19]  # field 22, after the command's parentheses
+
+
+def driver_alive(driver: dict[str, Any]) -> bool:
+    """Whether the driver :func:`driver_identity` described still runs (a reused pid with
+    another start time is another process)."""
+    pid = int(driver["pid"])
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return driver.get("start") is None or _start_time(pid) == driver["start"]
+
+
+def watch_driver(driver: dict[str, Any] | None, period_s: float = 1.0) -> None:
+    """End this trial's process once the sweep's driver is gone (killed: no exit path ran),
+    instead of training for nobody until Ray notices. Only on the driver's host (on a
+    cluster's other nodes Ray ends the trials itself)."""
+    if not driver or driver.get("host") != socket.gethostname():
+        return
+
+    def watch() -> None:
+        while driver_alive(driver):
+            time.sleep(period_s)
+        os._exit(1)  # the trial resumes from its last checkpoint when the sweep reruns
+
+    threading.Thread(target=watch, name="sweep-driver-watch", daemon=True).start()
 
 
 def _loopback_only() -> None:

@@ -108,7 +108,7 @@ def _trained_steps(run_dir: Path, default: int) -> int:
 def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any]:
     """Run one trial (or read it back from the ledger) and return its record."""
     out = Path(out)
-    done = read_ledger(out, trial["key"])
+    done = read_ledger(out, trial["key"], matrix)
     if done is not None:
         return done
     # one line per start: how often a trial ran
@@ -151,8 +151,54 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
     return json.loads(json.dumps(record, default=json_default))  # as the ledger reads back
 
 
+#: How close a replayed episode must come to its record (a replay in a pool of another
+#: size may round the policy's last bits differently; a forged number is far off).
+REPLAY_RTOL, REPLAY_ATOL = 1e-6, 1e-6
+
+
+def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
+                   rng: np.random.Generator | None = None) -> str | None:
+    """Replay one suite episode of each agent of a finished trial's ``record`` (an episode
+    drawn from ``rng``; the random agent: its first pool of episodes, as it ran them) and
+    say where the record disagrees (None: it checks). A learner is loaded from its run
+    folder in ``out`` (as data, as ``evaluate.py`` loads it); a record whose model is gone
+    does not check."""
+    rng = rng if rng is not None else np.random.default_rng()
+    trial = next(t for t in matrix.trials() if t["key"] == record["key"])
+    if not record["agents"]:
+        return None
+    seeds = suite_seeds(matrix.n_episodes)
+    pool = EnvPool(trial["task"], min(matrix.n_episodes, 25))
+    try:
+        if trial["kind"] == "learner":
+            model = train_config(matrix, trial, out).run_dir() / MODEL_FILE
+            try:
+                agents = load_models([model], trial["task"], {})
+            except Exception as exc:  # noqa: BLE001 - missing or damaged: does not check
+                return f"its model {model} does not load ({exc})"
+            runs = {trial["algo"]: next(iter(agents.values()))}
+        else:
+            runs = {name: make_baseline(name, pool.envs[0]) for name in record["agents"]}
+        for name, agent in runs.items():
+            picked = (np.arange(pool.size) if name == "random"
+                      else np.array([rng.integers(matrix.n_episodes)]))
+            got = evaluate_on_suite(agent, name, pool, seeds[picked])
+            want = np.asarray(record["agents"][name]["returns"], dtype=np.float64)[picked]
+            if not np.allclose(got.returns, want, rtol=REPLAY_RTOL, atol=REPLAY_ATOL):
+                k = int(picked[np.argmax(np.abs(got.returns - want))])
+                return (f"{name}'s suite episode {k} returns "
+                        f"{got.returns[list(picked).index(k)]:.6g} when replayed, "
+                        f"{want[list(picked).index(k)]:.6g} in the record")
+    finally:
+        pool.close()
+    return None
+
+
 def tune_trainable(config: dict[str, Any]) -> dict[str, Any]:
     """The Ray Tune trainable: one trial; its result is a few headline numbers."""
+    from agents.sweep.ray_tune import watch_driver
+
+    watch_driver(config.get("driver"))
     matrix = Matrix(**config["matrix"])
     record = run_trial(config["trial"], matrix, Path(config["out"]))
     returns = [float(np.mean(a["returns"])) for a in record["agents"].values()]

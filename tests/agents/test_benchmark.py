@@ -230,7 +230,7 @@ def test_a_task_whose_bound_is_passed_is_flagged_and_left_out_of_the_aggregates(
     agents = record["agents"]
     agents["paper_rule"]["returns"] = [r + 1.0 for r in agents["greedy_oracle"]["returns"]]
     ledger_path(tmp_path, trial["key"]).write_text(json.dumps(record))
-    res = gather(m, tmp_path, n_resamples=100)
+    res = gather(m, tmp_path, n_resamples=100, replay=False)  # a record edited by hand
     assert res["above_bound"] == {TASK: ["paper_rule"]}
     assert res["aggregated_tasks"] == [] and res["aggregates"]["normalized_score"] == {}
     from agents.sweep.leaderboard import leaderboard_markdown
@@ -255,10 +255,11 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above
         key = f"ppo/{task}/seed_0"
         ledger_path(tmp_path, key).write_text(json.dumps(
             {"key": key, "status": "done", "kind": "learner", "algo": "ppo", "task": task,
-             "seed": 0, "timesteps": 10, "train_wall_time_s": 1.0, "agents": {"ppo": run}}))
+             "seed": 0, "n_episodes": m.n_episodes, "timesteps": 10, "train_wall_time_s": 1.0,
+             "agents": {"ppo": run}}))
 
     learner(cost=150.0)  # what reward-only PPO pays on this task
-    res = gather(m, tmp_path, n_resamples=100)
+    res = gather(m, tmp_path, n_resamples=100, replay=False)
     rows = {r["agent"]: r for r in res["tasks"][task]}
     assert res["constrained_tasks"] == {task: 2.0}
     assert rows["ppo"]["normalized_score"] > 1 and rows["ppo"]["feasible"] is False
@@ -272,7 +273,7 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above
     assert "cost limit 2 per suite episode" in board
 
     learner(cost=0.0)  # the same returns at no cost: no controller can do that
-    res = gather(m, tmp_path, n_resamples=100)
+    res = gather(m, tmp_path, n_resamples=100, replay=False)
     assert res["above_bound"] == {task: ["ppo"]} and res["infeasible"] == {task: []}
     assert "Above the hindsight bound on this task" in leaderboard_markdown(res, [])
 
@@ -280,8 +281,10 @@ def test_on_a_constrained_task_a_row_over_the_cost_limit_is_infeasible_not_above
     key = f"ppo/{task}/seed_0"
     ledger_path(tmp_path, key).write_text(json.dumps(
         {"key": key, "status": "done", "kind": "learner", "algo": "ppo", "task": task,
-         "seed": 0, "timesteps": 10, "train_wall_time_s": 1.0, "agents": {"ppo": run}}))
-    rows = {r["agent"]: r for r in gather(m, tmp_path, n_resamples=100)["tasks"][task]}
+         "seed": 0, "n_episodes": m.n_episodes, "timesteps": 10, "train_wall_time_s": 1.0,
+         "agents": {"ppo": run}}))
+    res = gather(m, tmp_path, n_resamples=100, replay=False)  # records written by hand
+    rows = {r["agent"]: r for r in res["tasks"][task]}
     assert rows["ppo"]["mean_cost"] <= 2.0 and rows["ppo"]["feasible"] is False
     assert rows["ppo"]["feasible_episodes"] == pytest.approx(1 - 1 / len(oracle["costs"]))
 

@@ -1,6 +1,7 @@
 """A benchmark trial SIGKILLed mid-training and started again gives the record, and so the
 leaderboard, of a trial that ran straight through (the random-soil task: its training
-copies' soils are restored mid-episode)."""
+copies' soils are restored mid-episode); a forged ledger record does not show on the
+leaderboard."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from agents.sweep.leaderboard import gather
-from agents.sweep.ledger import ledger_path, read_ledger
+import pytest
+
+from agents.sweep.leaderboard import gather, leaderboard_markdown
+from agents.sweep.ledger import ledger_path, pending_trials, read_ledger
 from agents.sweep.matrix import Matrix
 from agents.sweep.trials import run_trial
 
@@ -92,3 +95,56 @@ def test_a_trial_killed_after_its_training_is_scored_not_trained_again(tmp_path)
     again = run_trial(learner, MATRIX, tmp_path)
     assert model.stat().st_mtime_ns == written
     assert again["agents"] == first["agents"]
+
+
+# ---------------------------------------------------------------------------- forged records
+FORGE = Matrix(algorithms=["ppo"], tasks=["SlopeTraction-v0"], seeds=[0],
+               timesteps={"ppo": 2048}, n_episodes=5, n_blocks=5)
+
+
+@pytest.fixture(scope="module")
+def baselines_done(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("forge")
+    run_trial(FORGE.trials()[0], FORGE, out)
+    return out
+
+
+def _write(out: Path, record: dict) -> None:
+    ledger_path(out, record["key"]).write_text(json.dumps(record))
+
+
+def test_a_forged_learner_record_does_not_show_on_the_leaderboard(baselines_done, tmp_path):
+    out = tmp_path / "sweep"
+    shutil.copytree(baselines_done, out)
+    baselines, learner = FORGE.trials()
+    oracle = read_ledger(out, baselines["key"])["agents"]["greedy_oracle"]
+    # "done", the oracle's numbers as ppo's, and no model behind them
+    _write(out, {**learner, "n_episodes": 5, "status": "done", "agents": {"ppo": oracle}})
+    res = gather(FORGE, out, n_resamples=100)
+    assert "ppo" not in {r["agent"] for r in res["tasks"]["SlopeTraction-v0"]}
+    assert "does not load" in res["rejected_trials"][learner["key"]]
+    # "done" and nothing else: not a finished trial at all (the sweep runs it)
+    _write(out, {**learner, "status": "done"})
+    assert read_ledger(out, learner["key"], FORGE) is None
+    assert [t["key"] for t in pending_trials(FORGE, out)] == [learner["key"]]
+    # a record of another suite size, or of other agents
+    _write(out, {**learner, "n_episodes": 5, "status": "done", "agents": {"sac": oracle}})
+    assert read_ledger(out, learner["key"], FORGE) is None
+
+
+def test_forged_baseline_numbers_do_not_show_on_the_leaderboard(baselines_done, tmp_path):
+    out = tmp_path / "sweep"
+    shutil.copytree(baselines_done, out)
+    key = FORGE.trials()[0]["key"]
+    genuine = gather(FORGE, out, n_resamples=100)
+    assert genuine["rejected_trials"] == {}  # the genuine record checks
+    assert {r["agent"] for r in genuine["tasks"]["SlopeTraction-v0"]} >= {"paper_rule"}
+    record = read_ledger(out, key)
+    record["agents"]["paper_rule"]["returns"] = [
+        r + 3.0 for r in record["agents"]["paper_rule"]["returns"]]
+    _write(out, record)
+    res = gather(FORGE, out, n_resamples=100)
+    assert res["tasks"]["SlopeTraction-v0"] == []
+    assert "paper_rule's suite episode" in res["rejected_trials"][key]
+    board = leaderboard_markdown(res, [])
+    assert "does not check" in board and key in board
