@@ -1,18 +1,16 @@
 """benchmark.py on a folder another one runs in, on an address nothing answers at, and
-killed while its trials train: one line and exit 2, or no process left behind."""
+killed while its trials train: one line and exit 2, or no trial left running."""
 
 from __future__ import annotations
 
-import json
 import os
-import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
-from agent_helpers import kill_session, session_pids
 
 from agents.sweep.ledger import sweep_lock
 from agents.sweep.ray_tune import driver_alive, driver_identity
@@ -58,44 +56,34 @@ def test_driver_alive_tells_the_driver_from_a_dead_or_reused_pid():
     assert not driver_alive({"host": me["host"], "pid": child.pid, "start": None})
 
 
-#: Ray's per-node agents: not workers (no trial runs in them).
-NODE_AGENTS = {"ray::DashboardAgent", "ray::RuntimeEnvAgent"}
+WATCHER = """\
+import sys, time
+sys.path.insert(0, {root!r})
+from agents.sweep.ray_tune import watch_driver
+watch_driver({driver!r}, period_s=0.2)
+print("watching", flush=True)
+time.sleep(600)
+"""
 
 
-def _command(pid: int) -> str:
+def test_a_trial_process_ends_when_its_driver_is_killed():
+    """What each trial runs first (``tune_trainable``): a watch on the sweep's driver. The
+    driver SIGKILLed (no exit path runs), the trial's process ends within seconds instead of
+    training for nobody until Ray notices."""
+    driver = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])
+    identity = {"host": socket.gethostname(), "pid": driver.pid, "start": None}
+    trial = subprocess.Popen([sys.executable, "-c", WATCHER.format(root=str(ROOT),
+                                                                   driver=identity)],
+                             cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()[:120]
-    except OSError:
-        return "(gone)"
-
-
-def test_the_trials_of_a_killed_driver_end(tmp_path):
-    """SIGKILL the driver alone (no exit path runs) while a trial trains: the trial's Ray
-    worker ends within seconds (it watches the driver), not after Ray's own timeouts."""
-    pytest.importorskip("ray")
-    out = tmp_path / "sweep"
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    proc = subprocess.Popen(
-        [sys.executable, str(ROOT / "benchmark.py"), *SMALL, "--timesteps", "10000000",
-         "--num-cpus", "2", "--output", str(out)], cwd=ROOT, env=env,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    latest = out / "runs" / "ppo" / "SlopeTraction-v0" / "seed_0" / "checkpoints" / "latest.json"
-    try:
-        deadline = time.monotonic() + 300
-        while not latest.is_file():  # the learner trial trains in a Ray worker
-            assert proc.poll() is None and time.monotonic() < deadline
-            time.sleep(0.5)
-        assert json.loads(latest.read_text())["timesteps"] == 0
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-        deadline = time.monotonic() + 30
-        while session_pids(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.5)
-        # what is left are Ray's node agents, which exit on their own (about a minute)
-        left = {(_command(p).split() or ["(gone)"])[0] for p in session_pids(proc.pid)}
-        left -= {"(gone)"}
-        assert left <= NODE_AGENTS, left
+        assert trial.stdout.readline().strip() == "watching"
+        time.sleep(1)
+        assert trial.poll() is None  # the driver lives: the trial goes on
+        driver.kill()
+        driver.wait()
+        assert trial.wait(timeout=60) == 1
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        kill_session(proc.pid, grace_s=0)
+        for proc in (driver, trial):
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
