@@ -13,8 +13,10 @@ def synthetic_model():
 
 @pytest.fixture
 def tmp_cache(tmp_path, monkeypatch):
-    """An empty table cache directory (and an empty in-memory table cache)."""
+    """An empty table cache directory, an empty folder of trusted digests and an empty
+    in-memory table cache."""
     monkeypatch.setenv("SLOPE_ENV_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("SLOPE_ENV_TRUST_DIR", str(tmp_path / "trusted"))
     from slope_env.envs import table
 
     table.clear_memory()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -218,3 +219,75 @@ def test_models_satisfy_the_table_protocol_and_the_optimiser_is_passed_in(tmp_ca
     t = get_table(SyntheticModel(scale=0.9), GRID, optimiser=optimiser)
     assert calls == [((-1 / 6, 1 / 6), (0.0, 35.0))]
     assert np.isfinite(t.optimum_values).all()
+
+
+def _plant(path, scale: float) -> None:
+    """Rewrite a cache file with its T_D values scaled and a checksum that fits them (what
+    anyone who can write the cache folder can do)."""
+    from slope_env.envs.table.cache import write_arrays
+
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: np.array(z[k]) for k in z.files}
+    meta = json.loads(str(arrays.pop("meta")))
+    meta.pop("checksum")
+    if "values" in arrays:
+        arrays["values"][..., MODEL_CHANNELS.index("tractive_effort")] *= scale
+        arrays["optimum"][..., 2] *= scale
+    else:
+        arrays["t_opt"] *= scale
+    write_arrays(path, arrays, meta)
+
+
+@pytest.mark.parametrize("kind", ["response", "optimum"])
+def test_a_planted_table_with_a_fitting_checksum_is_caught_and_rebuilt(tmp_cache, kind):
+    from slope_env.envs import table as table_mod
+
+    model = SyntheticModel()
+    genuine = get_table(model, GRID, optimiser=synthetic_optimum)
+    (path,) = tmp_cache.glob(f"{kind}-*.npz")
+    _plant(path, 3.0)
+    if kind == "optimum":  # read when a table is built (the response file holds its optimum)
+        next(tmp_cache.glob("response-*.npz")).unlink()
+    table_mod.clear_memory()
+    with pytest.warns(TableCacheWarning, match="spot check against the model disagrees"):
+        again = get_table(model, GRID, optimiser=synthetic_optimum)
+    np.testing.assert_array_equal(again.flat, genuine.flat)  # the planted numbers unused
+    table_mod.clear_memory()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # rebuilt, and trusted again
+        np.testing.assert_array_equal(
+            get_table(model, GRID, optimiser=synthetic_optimum).flat, genuine.flat)
+
+
+def test_a_genuine_table_without_a_digest_is_checked_once_then_trusted(tmp_cache):
+    """A cache folder filled elsewhere (another user, another machine): its files are
+    spot-checked (a few model solves, not a build) and their digests recorded."""
+    import shutil
+
+    from slope_env.envs import table as table_mod
+    from slope_env.envs.table.cache import trust_dir
+
+    model = SyntheticModel()
+    genuine = get_table(model, GRID, optimiser=synthetic_optimum)
+    shutil.rmtree(trust_dir())
+    table_mod.clear_memory()
+    calls = model.calls
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        checked = get_table(model, GRID, optimiser=synthetic_optimum)
+    np.testing.assert_array_equal(checked.flat, genuine.flat)
+    assert model.calls > calls  # solved at the spot-check nodes
+    assert [p.name for p in trust_dir().glob("*.sha256")] == [
+        f"response-{genuine.key}.npz.sha256"]
+    table_mod.clear_memory()
+    calls = model.calls
+    get_table(model, GRID, optimiser=synthetic_optimum)
+    assert model.calls == calls  # trusted now: no solve
+
+
+def test_the_spot_check_names_what_disagrees(tmp_cache):
+    model = SyntheticModel()
+    table = get_table(model, GRID, optimiser=synthetic_optimum)
+    assert table.spot_check(model, synthetic_optimum) is None
+    other = SyntheticModel(scale=1.01)
+    assert "tractive_effort at node" in table.spot_check(other, synthetic_optimum)

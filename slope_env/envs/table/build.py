@@ -26,7 +26,9 @@ from slope_env.model.retry import robust_solve
 from .cache import (
     TableCacheWarning,
     cache_dir,
+    is_trusted,
     key_of,
+    mark_trusted,
     mark_used,
     memo,
     model_identity,
@@ -45,6 +47,13 @@ log = logging.getLogger("slope_env.envs.table")
 
 #: In a table's own ``flat`` the objective optimum is the safety-box T_D optimum.
 SAME_AS = {CH["objective_opt"]: CH["T_D_opt"]}
+
+#: Nodes a cache file without a trusted digest is checked at (each a model solve; the
+#: response table's nodes, and as many (slope, slip) nodes of its optimum), drawn afresh
+#: each time so that a planted file cannot know them.
+SPOT_CHECK_NODES = 8
+#: How close a recomputed optimum must be (the optimiser's batches may round differently).
+SPOT_CHECK_RTOL = 1e-9
 
 #: Bump when the table layout or the build procedure changes (invalidates caches).
 #: 3: every file carries its key and a checksum of its arrays (optimum files too).
@@ -118,9 +127,15 @@ def _optimiser_nodes(model: Any, grid: TableGrid, box: tuple[tuple[float, float]
         path = Path(directory) / f"optimum-{key}.npz" if directory is not None else None
         if path is not None and path.exists():
             try:
-                got, _ = read_arrays(path, {"key": key, **desc}, names)
+                got, meta = read_arrays(path, {"key": key, **desc}, names)
                 if not all(g.shape == shape and np.isfinite(g).all() for g in got.values()):
                     raise ValueError("shape or values")
+                if not is_trusted(path, meta["checksum"]):
+                    problem = _optimum_spot_check(model, grid, box, optimiser,
+                                                  tuple(got[n] for n in names))
+                    if problem is not None:
+                        raise ValueError(f"a spot check against the model disagrees: {problem}")
+                    mark_trusted(path, meta["checksum"])
                 mark_used(path)
                 return tuple(got[n] for n in names)  # type: ignore[return-value]
             except Exception as err:  # noqa: BLE001 -- any unusable file is recomputed
@@ -133,13 +148,42 @@ def _optimiser_nodes(model: Any, grid: TableGrid, box: tuple[tuple[float, float]
                     for v in (opt.eccentricity, opt.hook_height, opt.tractive_effort))
         if path is not None:
             try:
-                write_arrays(path, dict(zip(names, out, strict=True)),
-                                   {"key": key, **desc})
+                mark_trusted(path, write_arrays(path, dict(zip(names, out, strict=True)),
+                                                {"key": key, **desc}))
             except OSError as err:
                 log.warning("table: could not write optimum cache %s: %s", path, err)
         return out  # type: ignore[return-value]
 
     return memo("optimum", key, compute)
+
+
+def _spot_nodes(shape: tuple[int, ...], n: int, candidates: np.ndarray | None = None
+                ) -> tuple[np.ndarray, ...]:
+    """``n`` distinct flat indices (of ``candidates``, or of an array of ``shape``), drawn
+    from fresh OS entropy, as an index tuple of ``shape``."""
+    rng = np.random.default_rng()
+    pool = candidates if candidates is not None else np.arange(int(np.prod(shape)))
+    picked = rng.choice(pool, size=min(n, len(pool)), replace=False)
+    return np.unravel_index(picked, shape)
+
+
+def _optimum_spot_check(model: Any, grid: TableGrid, box, optimiser: Optimiser,
+                        stored: tuple[np.ndarray, ...], n: int = SPOT_CHECK_NODES) -> str | None:
+    """The optimiser rerun at ``n`` random (slope, slip) nodes against the ``stored``
+    (e_opt, H_opt, T_D_opt) arrays; what disagrees, or None."""
+    s, i = _spot_nodes(grid.shape[:2], n)
+    opt = optimiser(model, grid.nodes(0)[s], grid.nodes(1)[i],
+                    eccentricity_bounds=tuple(box[0]), hook_height_bounds=tuple(box[1]))
+    for name, got, want in zip(("e_opt", "H_opt", "T_D_opt"),
+                               (opt.eccentricity, opt.hook_height, opt.tractive_effort),
+                               (v[s, i] for v in stored), strict=True):
+        got = np.asarray(got, dtype=np.float64)
+        bad = ~np.isclose(got, want, rtol=SPOT_CHECK_RTOL, atol=SPOT_CHECK_RTOL)
+        if bad.any():
+            k = int(np.argmax(bad))
+            return f"{name} at (slope, slip) node ({s[k]}, {i[k]}): stored {want[k]!r}, " \
+                   f"computed {got[k]!r}"
+    return None
 
 
 def _not_beaten(grid: TableGrid, values: np.ndarray, box, e_opt, h_opt, t_opt,
@@ -208,6 +252,7 @@ class ResponseTable:
         self.model_key = model_key
         self.build_seconds = build_seconds
         self.key = table_key(model_key, grid)
+        self.checksum: str | None = None  # of the cache file it was loaded from
         self.flat = self.flat_with(np.concatenate([optimum, optimum[..., 2:3]], axis=-1))
         self.interpolator = Interpolator(grid, self.flat, same_as=SAME_AS)
         self.slopes, self.slip_ratios, self.eccentricities, self.hook_heights = (
@@ -276,6 +321,41 @@ class ResponseTable:
         err["n_infeasible"] = float((~ok).sum())
         return err
 
+    def spot_check(self, model: TractionModelLike, optimiser: Optimiser | None = None,
+                   n: int = SPOT_CHECK_NODES) -> str | None:
+        """Solve ``model`` at ``n`` random feasible nodes and rerun ``optimiser`` at ``n``
+        random (slope, slip) nodes; say where the table disagrees (None: it agrees). The
+        solves are the build's own (a point's steady state does not depend on its batch),
+        so the model channels must agree bit for bit."""
+        flat = self.values.reshape(-1, len(MODEL_CHANNELS))
+        nodes = _spot_nodes(self.grid.shape, n, np.flatnonzero(flat[:, -1] > 0.5))
+        pts = [self.grid.nodes(k)[nodes[k]] for k in range(4)]
+        got = robust_solve(model, pts[0], pts[2], pts[3], pts[1])
+        stored = self.values[nodes]
+        if not np.all(got["feasible"]):
+            return "a node stored feasible is infeasible"
+        for k, name in enumerate(MODEL_CHANNELS[:-1]):
+            bad = np.asarray(got[name]) != stored[:, k]
+            if bad.any():
+                j = int(np.argmax(bad))
+                return (f"{name} at node {tuple(int(v[j]) for v in nodes)}: stored "
+                        f"{stored[j, k]!r}, solved {got[name][j]!r}")
+        box = (tuple(self.grid.safety_eccentricity), tuple(self.grid.safety_hook_height))
+        s, i = _spot_nodes(self.grid.shape[:2], n)
+        opt = (optimiser or default_optimiser())(
+            model, self.grid.nodes(0)[s], self.grid.nodes(1)[i],
+            eccentricity_bounds=box[0], hook_height_bounds=box[1])
+        raw = [np.asarray(v, dtype=np.float64)[None] for v in
+               (opt.eccentricity, opt.hook_height, opt.tractive_effort)]
+        want = _not_beaten(self.grid, self.values[s, i][None], box, *raw)[0]
+        have = self.optimum_values[s, i]
+        bad = ~np.isclose(have, want, rtol=SPOT_CHECK_RTOL, atol=SPOT_CHECK_RTOL)
+        if bad.any():
+            j, c = np.unravel_index(int(np.argmax(bad)), bad.shape)
+            return (f"{('e_opt', 'H_opt', 'T_D_opt')[c]} at (slope, slip) node ({s[j]}, "
+                    f"{i[j]}): stored {have[j, c]!r}, computed {want[j, c]!r}")
+        return None
+
     def corner_index(self, flat_index: int) -> tuple[int, int, int, int]:
         return tuple(int(v) for v in np.unravel_index(flat_index, self.grid.shape))
 
@@ -325,10 +405,10 @@ class ResponseTable:
         return {"format": TABLE_FORMAT, "key": self.key, "model_key": self.model_key,
                 "grid": self.grid.spec(), "channels": list(MODEL_CHANNELS)}
 
-    def save(self, path: Path) -> None:
-        """Write atomically, with the key, grid spec and a checksum of the arrays."""
-        write_arrays(Path(path), {"values": self.values, "optimum": self.optimum_values},
-                           dict(self._meta(), build_seconds=self.build_seconds))
+    def save(self, path: Path) -> str:
+        """Write atomically, with the key, grid spec and a checksum of the arrays (returned)."""
+        return write_arrays(Path(path), {"values": self.values, "optimum": self.optimum_values},
+                            dict(self._meta(), build_seconds=self.build_seconds))
 
     @classmethod
     def load(cls, path: Path, model_key: str, grid: TableGrid) -> ResponseTable:
@@ -338,8 +418,10 @@ class ResponseTable:
                   "channels": list(MODEL_CHANNELS)}
         arrays, meta = read_arrays(Path(path), expect, ("values", "optimum"))
         secs = meta.get("build_seconds")
-        return cls(grid, arrays["values"], arrays["optimum"], model_key,
-                   build_seconds=float(secs) if isinstance(secs, int | float) else math.nan)
+        table = cls(grid, arrays["values"], arrays["optimum"], model_key,
+                    build_seconds=float(secs) if isinstance(secs, int | float) else math.nan)
+        table.checksum = meta["checksum"]
+        return table
 
     @classmethod
     def load_or_build(cls, model: TractionModelLike, grid: TableGrid,
@@ -352,6 +434,11 @@ class ResponseTable:
         if path.exists() and not rebuild:
             try:
                 table = cls.load(path, identity, grid)
+                if not is_trusted(path, table.checksum):  # not built or checked here
+                    problem = table.spot_check(model, optimiser)
+                    if problem is not None:
+                        raise ValueError(f"a spot check against the model disagrees: {problem}")
+                    mark_trusted(path, table.checksum)
                 mark_used(path)
                 return table
             except Exception as err:  # noqa: BLE001 -- any unusable file is rebuilt
@@ -360,7 +447,7 @@ class ResponseTable:
         log.info("table: building %s (%s nodes)", path.name, int(np.prod(grid.shape)))
         table = cls.build(model, grid, directory=directory, optimiser=optimiser)
         try:
-            table.save(path)
+            mark_trusted(path, table.save(path))
             prune_cache(directory, keep=[path])
         except OSError as err:
             log.warning("table: could not write cache %s: %s", path, err)

@@ -10,6 +10,13 @@ through the project's one atomic writer, :func:`slope_env.atomic.atomic_write`.
 Every model change (parameters, options or the model's source) keys new files, so old
 ones pile up: after each build the cache is pruned least-recently-used first to
 ``$SLOPE_ENV_CACHE_MAX_MB`` (a load marks a file used).
+
+Trust: the checksum inside a file only tells a damaged file from a whole one; whoever can
+write the cache folder can write a file whose checksum fits. So the digests of the files
+this user built, or checked, are kept outside the cache folder (:func:`trust_dir`,
+:func:`is_trusted`, :func:`mark_trusted`); a file without one is spot-checked against the
+model before it is used (``ResponseTable.spot_check`` and the optimum files' check in
+``build``), and rebuilt if the check disagrees.
 """
 
 from __future__ import annotations
@@ -31,7 +38,8 @@ from slope_env.atomic import atomic_write
 
 __all__ = ["TableCacheWarning", "cache_dir", "cache_max_bytes", "prune_cache",
            "model_identity", "content_checksum", "write_arrays", "read_arrays", "memo",
-           "clear_memory", "CACHE_MAX_MB", "CACHE_PATTERNS"]
+           "clear_memory", "trust_dir", "is_trusted", "mark_trusted", "CACHE_MAX_MB",
+           "CACHE_PATTERNS"]
 
 log = logging.getLogger("slope_env.envs.table")
 
@@ -51,6 +59,40 @@ def cache_dir() -> Path:
     """The table cache directory: ``$SLOPE_ENV_CACHE`` or ``~/.cache/slope_env``."""
     env = os.environ.get("SLOPE_ENV_CACHE")
     return Path(env).expanduser() if env else Path.home() / ".cache" / "slope_env"
+
+
+def trust_dir() -> Path:
+    """Where the digests of trusted cache files are kept, outside any cache folder:
+    ``$SLOPE_ENV_TRUST_DIR`` or ``~/.local/state/slope_env/trusted-tables`` (created
+    readable by this user only)."""
+    env = os.environ.get("SLOPE_ENV_TRUST_DIR")
+    return (Path(env).expanduser() if env
+            else Path.home() / ".local" / "state" / "slope_env" / "trusted-tables")
+
+
+def _digest_path(path: Path) -> Path:
+    # a file's name is its key (the model identity, grid, format): one digest per name
+    return trust_dir() / (Path(path).name + ".sha256")
+
+
+def is_trusted(path: Path, checksum: str) -> bool:
+    """Whether a file named as ``path`` with content ``checksum`` was built or checked here."""
+    try:
+        return _digest_path(path).read_text().strip() == checksum
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def mark_trusted(path: Path, checksum: str) -> None:
+    """Record that the file named as ``path`` with content ``checksum`` is trusted (a
+    read-only trust folder only costs the spot check again next time)."""
+    folder = trust_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+        atomic_write(_digest_path(path), lambda tmp: Path(tmp).write_text(checksum + "\n"))
+    except OSError as err:
+        log.warning("table cache: could not record the digest of %s in %s: %s", path,
+                    folder, err)
 
 
 def cache_max_bytes() -> int:
@@ -189,8 +231,9 @@ def content_checksum(arrays: Mapping[str, np.ndarray]) -> str:
 
 
 def write_arrays(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]
-                 ) -> None:
-    """Write ``arrays`` and ``meta`` (+ the arrays' checksum) to ``path`` atomically."""
+                 ) -> str:
+    """Write ``arrays`` and ``meta`` (+ the arrays' checksum) to ``path`` atomically;
+    return the checksum."""
     meta = dict(meta, checksum=content_checksum(arrays))
 
     def write(tmp: str) -> None:
@@ -199,6 +242,7 @@ def write_arrays(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str
         os.chmod(tmp, 0o644)  # mkstemp makes 0600; the cache is shared
 
     atomic_write(path, write)
+    return meta["checksum"]
 
 
 def read_arrays(path: Path, expect: Mapping[str, Any], names: Sequence[str]
