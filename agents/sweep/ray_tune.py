@@ -8,11 +8,11 @@ import atexit
 import json
 import os
 import socket
-import threading
 import time
 from pathlib import Path
 from typing import Any
 
+from agents.sweep.driver import driver_identity
 from agents.sweep.ledger import SWEEPS_FILE, TUNE_DIR, check_matrix, pending_trials, write_json
 from agents.sweep.matrix import Matrix
 from agents.sweep.trials import tune_trainable
@@ -98,48 +98,6 @@ def check_address(address: str) -> None:
         socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
     except OSError as exc:
         raise ValueError(f"--address {address!r}: no Ray cluster answers there ({exc})") from None
-
-
-def driver_identity() -> dict[str, Any]:
-    """This process as a trial can check it is still alive: host, pid and start time."""
-    return {"host": socket.gethostname(), "pid": os.getpid(), "start": _start_time(os.getpid())}
-
-
-def _start_time(pid: int) -> str | None:
-    """The process's start time in clock ticks since boot (``/proc``), or None."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    return stat.rsplit(")", 1)[1].split()[19]  # field 22, after the command's parentheses
-
-
-def driver_alive(driver: dict[str, Any]) -> bool:
-    """Whether the driver :func:`driver_identity` described still runs (a reused pid with
-    another start time is another process)."""
-    pid = int(driver["pid"])
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        pass
-    return driver.get("start") is None or _start_time(pid) == driver["start"]
-
-
-def watch_driver(driver: dict[str, Any] | None, period_s: float = 1.0) -> None:
-    """End this trial's process once the sweep's driver is gone (killed: no exit path ran),
-    instead of training for nobody until Ray notices. Only on the driver's host (on a
-    cluster's other nodes Ray ends the trials itself)."""
-    if not driver or driver.get("host") != socket.gethostname():
-        return
-
-    def watch() -> None:
-        while driver_alive(driver):
-            time.sleep(period_s)
-        os._exit(1)  # the trial resumes from its last checkpoint when the sweep reruns
-
-    threading.Thread(target=watch, name="sweep-driver-watch", daemon=True).start()
 
 
 def _loopback_only() -> None:

@@ -26,6 +26,7 @@ from agents.evaluation.report import load_models
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import evaluate_on_suite, suite_seeds
 from agents.runs.files import EVALUATIONS_FILE, MODEL_FILE, latest_path
+from agents.sweep.driver import watch_driver
 from agents.sweep.ledger import (
     RUNS_DIR,
     append_attempt,
@@ -196,8 +197,6 @@ def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
 
 def tune_trainable(config: dict[str, Any]) -> dict[str, Any]:
     """The Ray Tune trainable: one trial; its result is a few headline numbers."""
-    from agents.sweep.ray_tune import watch_driver
-
     watch_driver(config.get("driver"))
     matrix = Matrix(**config["matrix"])
     record = run_trial(config["trial"], matrix, Path(config["out"]))

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.sweep.driver import driver_alive, driver_identity
 from agents.sweep.ledger import sweep_lock
-from agents.sweep.ray_tune import driver_alive, driver_identity
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ["--algos", "ppo", "--tasks", "SlopeTraction-v0", "--seeds", "0", "--episodes", "10"]
@@ -59,7 +59,7 @@ def test_driver_alive_tells_the_driver_from_a_dead_or_reused_pid():
 WATCHER = """\
 import sys, time
 sys.path.insert(0, {root!r})
-from agents.sweep.ray_tune import watch_driver
+from agents.sweep.driver import watch_driver
 watch_driver({driver!r}, period_s=0.2)
 print("watching", flush=True)
 time.sleep(600)
