@@ -8,7 +8,6 @@ the same point on every run, which a kill from outside could not promise on a ru
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import signal
 import subprocess
@@ -21,6 +20,7 @@ import torch
 import yaml
 from agent_helpers import policy_parameters
 
+import train as train_cli
 from agents.sweep.matrix import registered_tasks
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -54,15 +54,6 @@ raise SystemExit(train.main(sys.argv[1:]))
 """
 
 
-def train_cli():
-    """``train.py`` as a module (the uninterrupted run runs in the test's process: one
-    interpreter start fewer)."""
-    spec = importlib.util.spec_from_file_location("train_cli", ROOT / "train.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _train_cmd(env_id: str, out: Path, hp: Path) -> list[str]:
     return ["--env", env_id, "--output", str(out), "--hyperparams", str(hp),
             "--eval-freq", "512", "--eval-episodes", "2", "--checkpoint-freq", "256",
@@ -85,7 +76,7 @@ def run_killed_and_straight(env_id: str, tmp: Path) -> tuple[Path, Path]:
                               "--resume"], cwd=ROOT, capture_output=True, text=True,
                              timeout=300)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-    assert train_cli().main(_train_cmd(env_id, tmp / "a", hp)) == 0  # in this process
+    assert train_cli.main(_train_cmd(env_id, tmp / "a", hp)) == 0  # in this process
     return tmp / "a" / "ppo" / env_id / "seed_0", run_b
 
 
