@@ -52,6 +52,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="discard the folder's finished trials and start over")
     p.add_argument("--gather-only", action="store_true",
                    help="write the leaderboard from the finished trials; run nothing")
+    p.add_argument("--trust-ledger", action="store_true",
+                   help="show the learner records whose models are not in the folder (a "
+                        "ledger kept without its runs) unchecked; by default a record "
+                        "counts only if a replayed suite episode matches it")
     return p.parse_args(argv)
 
 
@@ -82,9 +86,12 @@ def main(argv: list[str] | None = None) -> int:
             if not args.gather_only:
                 sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
                                   overwrite=args.overwrite)
-            written = write_results(matrix, out)
+            written = write_results(matrix, out, trust_ledger=args.trust_ledger)
     except (ValueError, ModelLoadError, RunLockedError) as exc:
         print(f"benchmark.py: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the folder cannot be made or written (a file, read-only, ...)
+        print(f"benchmark.py: error: --output {out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     print((out / "leaderboard.md").read_text())
     print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")

@@ -36,25 +36,31 @@ from slope_env.atomic import atomic_write_text
 
 
 # ---------------------------------------------------------------------------- gathering
-def _records(matrix: Matrix, out: Path, replay: bool = True
-             ) -> tuple[dict[str, dict[str, Any]], dict[str, str]]:
+def _records(matrix: Matrix, out: Path, replay: bool = True, trust_ledger: bool = False
+             ) -> tuple[dict[str, dict[str, Any]], dict[str, str], list[str]]:
     """The ledger's records that check (:func:`~agents.sweep.trials.replay_problem`: one
-    suite episode of each agent replayed; ``replay=False``: their form only), and why the
-    others do not."""
-    from agents.sweep.trials import replay_problem
+    suite episode of each agent replayed; ``replay=False``: their form only), why the
+    others do not, and (``trust_ledger``) the learner records taken unchecked because their
+    models are not in the folder."""
+    from agents.sweep.trials import learner_model, replay_problem
 
     rng = np.random.default_rng()  # the episode replayed is not known in advance
-    records, rejected = {}, {}
+    records, rejected, unchecked = {}, {}, []
     for trial in matrix.trials():
         record = read_ledger(out, trial["key"], matrix)
         if record is None:
+            continue
+        if (trust_ledger and trial["kind"] == "learner"
+                and not learner_model(matrix, trial, out).is_file()):
+            records[trial["key"]] = record
+            unchecked.append(trial["key"])
             continue
         problem = replay_problem(record, matrix, out, rng) if replay else None
         if problem is None:
             records[trial["key"]] = record
         else:
             rejected[trial["key"]] = problem
-    return records, rejected
+    return records, rejected, unchecked
 
 
 def _arr(run: dict[str, Any], key: str) -> np.ndarray:
@@ -164,13 +170,15 @@ def score_top(task: str, oracle_run: dict[str, Any]) -> dict[str, Any]:
 
 
 def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
-           replay: bool = True) -> dict[str, Any]:
+           replay: bool = True, trust_ledger: bool = False) -> dict[str, Any]:
     """Leaderboard rows per task, rliable aggregates, profiles and probabilities of
     improvement, from the ledger (missing trials are listed, not guessed; a record that
     does not check is listed in ``rejected_trials`` and left out). ``replay=False`` skips
-    replaying a suite episode of each record (records written by hand, in tests)."""
+    replaying a suite episode of each record (records written by hand, in tests);
+    ``trust_ledger`` takes the learner records whose models are not in the folder (a
+    ledger kept without its run folders) unchecked, listed in ``unchecked_trials``."""
     out = Path(out)
-    records, rejected = _records(matrix, out, replay)
+    records, rejected, unchecked = _records(matrix, out, replay, trust_ledger)
     tasks: dict[str, list[dict[str, Any]]] = {}
     normalised_tasks: list[str] = []
     limits = {task: task_cost_limit(task) for task in matrix.tasks}
@@ -253,7 +261,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
             "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
             "performance_profiles": profiles, "missing_trials": missing,
-            "rejected_trials": rejected,
+            "rejected_trials": rejected, "unchecked_trials": unchecked,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
 
 
@@ -359,6 +367,9 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
     missing = [k for k in results["missing_trials"] if k not in rejected]
     if missing:
         lines += ["Trials not finished (not in the ledger): " + ", ".join(missing), ""]
+    if results.get("unchecked_trials"):
+        lines += ["Taken from the ledger unchecked (their models are not in the folder; "
+                  "--trust-ledger): " + ", ".join(results["unchecked_trials"]), ""]
     if rejected:
         lines += ["Trials whose ledger record does not check (a suite episode replayed gives "
                   "another result; left out; delete the record to run the trial again): "
@@ -378,10 +389,12 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
     return "\n".join(lines)
 
 
-def write_results(matrix: Matrix, out: Path, seed: int = 0) -> list[Path]:
-    """Gather the ledger into ``results.json``, ``leaderboard.md`` and the rliable figures."""
+def write_results(matrix: Matrix, out: Path, seed: int = 0, trust_ledger: bool = False
+                  ) -> list[Path]:
+    """Gather the ledger into ``results.json``, ``leaderboard.md`` and the rliable figures
+    (``trust_ledger``: see :func:`gather`)."""
     out = Path(out)
-    results = gather(matrix, out, seed=seed)
+    results = gather(matrix, out, seed=seed, trust_ledger=trust_ledger)
     figures: list[Path] = []
     if results["aggregates"]["normalized_score"]:
         figures += plot_aggregates(results["aggregates"], out)

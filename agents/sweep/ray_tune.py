@@ -95,7 +95,8 @@ def check_address(address: str) -> None:
     if not sep or not host or not port.isdigit():
         raise ValueError(f"--address {address!r}: expected HOST:PORT or ray://HOST:PORT")
     try:
-        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+        socket.create_connection((host.strip("[]"), int(port)),
+                                 timeout=CONNECT_TIMEOUT_S).close()
     except OSError as exc:
         raise ValueError(f"--address {address!r}: no Ray cluster answers there ({exc})") from None
 

@@ -152,6 +152,11 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
     return json.loads(json.dumps(record, default=json_default))  # as the ledger reads back
 
 
+def learner_model(matrix: Matrix, trial: dict[str, Any], out: Path) -> Path:
+    """Where a learner trial's trained ``model.zip`` is in the sweep folder ``out``."""
+    return train_config(matrix, trial, out).run_dir() / MODEL_FILE
+
+
 #: How close a replayed episode must come to its record (a replay in a pool of another
 #: size may round the policy's last bits differently; a forged number is far off).
 REPLAY_RTOL, REPLAY_ATOL = 1e-6, 1e-6
@@ -172,7 +177,7 @@ def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
     pool = EnvPool(trial["task"], min(matrix.n_episodes, 25))
     try:
         if trial["kind"] == "learner":
-            model = train_config(matrix, trial, out).run_dir() / MODEL_FILE
+            model = learner_model(matrix, trial, out)
             try:
                 agents = load_models([model], trial["task"], {})
             except Exception as exc:  # noqa: BLE001 - missing or damaged: does not check

@@ -123,6 +123,11 @@ def test_a_forged_learner_record_does_not_show_on_the_leaderboard(baselines_done
     res = gather(FORGE, out, n_resamples=100)
     assert "ppo" not in {r["agent"] for r in res["tasks"]["SlopeTraction-v0"]}
     assert "does not load" in res["rejected_trials"][learner["key"]]
+    # a ledger kept without its run folders, vouched for: shown, listed as unchecked
+    vouched = gather(FORGE, out, n_resamples=100, trust_ledger=True)
+    assert "ppo" in {r["agent"] for r in vouched["tasks"]["SlopeTraction-v0"]}
+    assert vouched["unchecked_trials"] == [learner["key"]]
+    assert vouched["rejected_trials"] == {}
     # "done" and nothing else: not a finished trial at all (the sweep runs it)
     _write(out, {**learner, "status": "done"})
     assert read_ledger(out, learner["key"], FORGE) is None
