@@ -244,7 +244,10 @@ def _settings(obj: Any) -> set[str]:
 
 def _check_setting(path: str, obj: Any, attr: str, name: str, value: Any) -> None:
     """A state entry may repeat a setting of the freshly built env, never change it."""
-    current = getattr(obj, attr)
+    current = getattr(obj, attr, _SKIP)
+    if current is _SKIP:
+        raise ModelLoadError(f"the checkpoint's env state sets {path}.{attr}, a setting the "
+                             "env config.yml builds does not have; refusing to resume")
     if isinstance(value, dict) and "value" in value:
         same = _plain(current) == value["value"]
         shown = value["value"]
