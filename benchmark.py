@@ -16,16 +16,18 @@ env-step budgets 1e4 … 1e6, scored on the suite during training). Logic: agent
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
 
 from agents.environments import check_env_id
 from agents.runs.files import ModelLoadError, check_output_folder
+from agents.runs.lock import RunLockedError
 from agents.sweep.leaderboard import write_results
-from agents.sweep.ledger import check_sweep_folder
+from agents.sweep.ledger import check_sweep_folder, sweep_lock
 from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms
-from agents.sweep.ray_tune import run_sweep
+from agents.sweep.ray_tune import check_address, run_sweep
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -53,6 +55,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="discard the folder's finished trials and start over")
     p.add_argument("--gather-only", action="store_true",
                    help="write the leaderboard from the finished trials; run nothing")
+    p.add_argument("--trust-ledger", action="store_true",
+                   help="show the learner records whose models are not in the folder (a "
+                        "ledger kept without its runs) unchecked; by default a record "
+                        "counts only if a replayed suite episode matches it")
     return p.parse_args(argv)
 
 
@@ -76,19 +82,25 @@ def main(argv: list[str] | None = None) -> int:
         check_output_folder(out)
         if not args.overwrite:
             check_sweep_folder(matrix, out)
+        if args.address and not args.gather_only:
+            check_address(args.address)
     except (ValueError, ModelLoadError) as exc:
         return _error(exc)
     sweep = {"errors": []}
+    # a SIGTERM unwinds like Ctrl-C: the sweep's exit path shuts its Ray down
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     try:
-        if not args.gather_only:
-            sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
-                              overwrite=args.overwrite)
-        written = write_results(matrix, out)
-    except (ValueError, ModelLoadError) as exc:
+        with sweep_lock(out):
+            if not args.gather_only:
+                sweep = run_sweep(matrix, out, address=args.address, num_cpus=args.num_cpus,
+                                  overwrite=args.overwrite)
+            written = write_results(matrix, out, trust_ledger=args.trust_ledger)
+    except (ValueError, ModelLoadError, RunLockedError) as exc:
         return _error(exc)
-    except OSError as exc:  # a full disk: the finished trials stay in the ledger
-        return _error(f"{exc}; the finished trials are kept in the ledger (rerun once the "
-                      "problem is fixed)")
+    except OSError as exc:  # a full disk or a folder that cannot be written: the finished
+        # trials stay in the ledger
+        return _error(f"--output {out}: {exc.strerror or exc}; the finished trials are kept "
+                      "in the ledger (rerun once the problem is fixed)")
     print((out / "leaderboard.md").read_text())
     print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     if sweep["errors"]:

@@ -46,8 +46,31 @@ from slope_env.atomic import atomic_write_text
 
 
 # ---------------------------------------------------------------------------- gathering
-def _records(matrix: Matrix, out: Path) -> dict[str, dict[str, Any]]:
-    return {t["key"]: r for t in matrix.trials() if (r := read_ledger(out, t["key"]))}
+def _records(matrix: Matrix, out: Path, replay: bool = True, trust_ledger: bool = False
+             ) -> tuple[dict[str, dict[str, Any]], dict[str, str], list[str]]:
+    """The ledger's records that check (:func:`~agents.sweep.trials.replay_problem`: one
+    suite episode of each agent replayed; ``replay=False``: their form only), why the
+    others do not, and (``trust_ledger``) the learner records taken unchecked because their
+    models are not in the folder."""
+    from agents.sweep.trials import learner_model, replay_problem
+
+    rng = np.random.default_rng()  # the episode replayed is not known in advance
+    records, rejected, unchecked = {}, {}, []
+    for trial in matrix.trials():
+        record = read_ledger(out, trial["key"], matrix)
+        if record is None:
+            continue
+        if (trust_ledger and trial["kind"] == "learner"
+                and not learner_model(matrix, trial, out).is_file()):
+            records[trial["key"]] = record
+            unchecked.append(trial["key"])
+            continue
+        problem = replay_problem(record, matrix, out, rng) if replay else None
+        if problem is None:
+            records[trial["key"]] = record
+        else:
+            rejected[trial["key"]] = problem
+    return records, rejected, unchecked
 
 
 def _arr(run: dict[str, Any], key: str) -> np.ndarray:
@@ -238,12 +261,16 @@ def equal_budgets(matrix: Matrix, task: str, records: dict[str, dict[str, Any]],
             "rows": rows, "baselines": baselines, "incomplete": incomplete}
 
 
-def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
-           ) -> dict[str, Any]:
+def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
+           replay: bool = True, trust_ledger: bool = False) -> dict[str, Any]:
     """Leaderboard rows per task, rliable aggregates, profiles and probabilities of
-    improvement, from the ledger (missing trials are listed, not guessed)."""
+    improvement, from the ledger (missing trials are listed, not guessed; a record that
+    does not check is listed in ``rejected_trials`` and left out). ``replay=False`` skips
+    replaying a suite episode of each record (records written by hand, in tests);
+    ``trust_ledger`` takes the learner records whose models are not in the folder (a
+    ledger kept without its run folders) unchecked, listed in ``unchecked_trials``."""
     out = Path(out)
-    records = _records(matrix, out)
+    records, rejected, unchecked = _records(matrix, out, replay, trust_ledger)
     tasks: dict[str, list[dict[str, Any]]] = {}
     normalised_tasks: list[str] = []
     limits = {task: task_cost_limit(task) for task in matrix.tasks}
@@ -335,6 +362,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000
             "aggregates": aggregates, "probability_of_improvement": pairs,
             "performance_profiles": profiles, "equal_budgets": budget_tables,
             "missing_trials": missing,
+            "rejected_trials": rejected, "unchecked_trials": unchecked,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
 
 
@@ -498,9 +526,17 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
                          f"{format_ci(p['ci95'], 3)}")
         lines.append("")
     lines += _equal_budget_lines(results)
-    if results["missing_trials"]:
-        lines += ["Trials not finished (not in the ledger): "
-                  + ", ".join(results["missing_trials"]), ""]
+    rejected = results.get("rejected_trials", {})
+    missing = [k for k in results["missing_trials"] if k not in rejected]
+    if missing:
+        lines += ["Trials not finished (not in the ledger): " + ", ".join(missing), ""]
+    if results.get("unchecked_trials"):
+        lines += ["Taken from the ledger unchecked (their models are not in the folder; "
+                  "--trust-ledger): " + ", ".join(results["unchecked_trials"]), ""]
+    if rejected:
+        lines += ["Trials whose ledger record does not check (a suite episode replayed gives "
+                  "another result; left out; delete the record to run the trial again): "
+                  + "; ".join(f"{k}: {why}" for k, why in rejected.items()), ""]
     if sweeps:
         total = sum(s.get("wall_time_s") or 0.0 for s in sweeps)
         lines += ["## Sweeps", "",
@@ -516,10 +552,12 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
     return "\n".join(lines)
 
 
-def write_results(matrix: Matrix, out: Path, seed: int = 0) -> list[Path]:
-    """Gather the ledger into ``results.json``, ``leaderboard.md`` and the rliable figures."""
+def write_results(matrix: Matrix, out: Path, seed: int = 0, trust_ledger: bool = False
+                  ) -> list[Path]:
+    """Gather the ledger into ``results.json``, ``leaderboard.md`` and the rliable figures
+    (``trust_ledger``: see :func:`gather`)."""
     out = Path(out)
-    results = gather(matrix, out, seed=seed)
+    results = gather(matrix, out, seed=seed, trust_ledger=trust_ledger)
     figures: list[Path] = []
     if results["aggregates"]["normalized_score"]:
         figures += plot_aggregates(results["aggregates"], out)

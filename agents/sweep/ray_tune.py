@@ -4,11 +4,14 @@ loopback interface or on a running cluster, recorded in ``sweeps.json``."""
 
 from __future__ import annotations
 
+import atexit
 import os
+import socket
 import time
 from pathlib import Path
 from typing import Any
 
+from agents.sweep.driver import driver_identity
 from agents.sweep.ledger import (
     SWEEPS_FILE,
     TUNE_DIR,
@@ -30,7 +33,9 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     ``address=None``: an embedded local Ray (``ray.init(address="local",
     num_cpus=num_cpus or os.cpu_count())``); otherwise the running cluster at ``address``.
     """
-    if not address:
+    if address:
+        check_address(address)
+    else:
         _loopback_only()
     import ray
     from ray import tune
@@ -58,6 +63,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
             ray.init(address=address, log_to_driver=False)
         else:
             _init_local_ray(ray, num_cpus or os.cpu_count() or 1)
+        atexit.register(ray.shutdown)  # any exit of the driver's that runs Python's exit path
         sweep["ray"] = {"address": address or "embedded",
                         "nodes": sum(1 for n in ray.nodes() if n.get("Alive")),
                         "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
@@ -66,7 +72,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
             tuner = tune.Tuner(
                 tune.with_resources(tune_trainable, {"cpu": 1}),
                 param_space={"trial": tune.grid_search(pending), "matrix": matrix.to_dict(),
-                             "out": str(out)},
+                             "out": str(out), "driver": driver_identity()},
                 run_config=tune.RunConfig(
                     name=f"sweep-{time.strftime('%Y%m%d-%H%M%S')}",
                     storage_path=str(out / TUNE_DIR), verbose=verbose,
@@ -81,6 +87,27 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     sweep["finished"] = True
     write_json(history_path, [*history, sweep])
     return sweep
+
+
+#: Seconds a connection to ``--address`` may take before the sweep gives up.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def check_address(address: str) -> None:
+    """Refuse an ``--address`` nothing answers at, within :data:`CONNECT_TIMEOUT_S` (Ray's
+    own connection retries for minutes). ``auto`` is left to Ray (it fails at once when no
+    cluster runs here)."""
+    if address == "auto":
+        return
+    target = address.split("://", 1)[-1]
+    host, sep, port = target.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ValueError(f"--address {address!r}: expected HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)),
+                                 timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ValueError(f"--address {address!r}: no Ray cluster answers there ({exc})") from None
 
 
 def _loopback_only() -> None:

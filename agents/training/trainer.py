@@ -132,6 +132,11 @@ def _resume_point(cfg: TrainConfig, run_dir: Path) -> ResumePoint:
         raise ModelLoadError(f"nothing to resume in {run_dir}: no {CONFIG_FILE} "
                              "(start without --resume)")
     config = read_run_config(config_path, n_timesteps=cfg.total_timesteps)
+    if "cache_dir" in config.env_kwargs:
+        raise ModelLoadError(
+            f"{config_path}: env_kwargs.cache_dir is not taken from a run folder (it would "
+            "point the table cache at another folder); delete it to resume, and pass "
+            "--env-kwargs cache_dir=... to use a cache of your own")
     if config.algo != cfg.algo or config.env_id != cfg.env_id:
         raise ModelLoadError(f"{config_path} records {config.algo} on {config.env_id}, not "
                              f"{cfg.algo} on {cfg.env_id}")
@@ -193,9 +198,12 @@ def plan(cfg: TrainConfig, run_dir: Path, locked: bool = False) -> Plan:
                 f"{point.config.hyperparams.n_timesteps} steps); nothing to resume "
                 "(pass a larger --timesteps to train on)"
             )
-        # resume with the env keywords and seed the run started with
-        config = dataclasses.replace(cfg, env_kwargs=dict(point.config.env_kwargs),
-                                     seed=point.config.seed)
+        # resume with the env keywords and seed the run started with (the table cache
+        # folder is the caller's, never the run folder's)
+        env_kwargs = dict(point.config.env_kwargs)
+        if cfg.env_kwargs and "cache_dir" in cfg.env_kwargs:
+            env_kwargs["cache_dir"] = cfg.env_kwargs["cache_dir"]
+        config = dataclasses.replace(cfg, env_kwargs=env_kwargs, seed=point.config.seed)
         hooks = make_hooks(config, point.config.hyperparams)
         if point.model_path is None:  # no checkpoint: a fresh start with the recorded config
             return Plan(config, point.config.hyperparams, hooks)
@@ -236,6 +244,9 @@ def _config_record(run: Plan) -> dict[str, Any]:
 
     cfg, hp = run.config, run.hyperparams
     raw = {k: (float(v) if k == "n_timesteps" else v) for k, v in hp.raw.items()}
+    # the table cache folder is this machine's: not part of the run (a resume refuses it)
+    env_kwargs = {k: v for k, v in (cfg.env_kwargs or {}).items() if k != "cache_dir"}
+    cfg = dataclasses.replace(cfg, env_kwargs=env_kwargs)
     return {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -243,7 +254,7 @@ def _config_record(run: Plan) -> dict[str, Any]:
         "n_envs": hp.n_envs,
         "n_timesteps": hp.n_timesteps,
         "normalize": hp.normalize,
-        "env_kwargs": dict(cfg.env_kwargs or {}),
+        "env_kwargs": env_kwargs,
         "hyperparams_file": str(cfg.hyperparams_file or default_hyperparams_file(cfg.algo)),
         "hyperparams": {cfg.env_id: raw},  # Zoo format: reusable as a hyperparameter file
         "train_config": {k: (str(v) if isinstance(v, Path) else v)
