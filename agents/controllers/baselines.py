@@ -51,6 +51,7 @@ ORACLE_FRONT_LOAD_MARGIN = 0.002
 #: (docs/experiments.md).
 ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 0.0005,
+    "SlopeTractionAnticipationNoMap-v0": 0.0005,  # the same task, the map not observed
     "SlopeTractionEstimation-v0": 0.008,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores

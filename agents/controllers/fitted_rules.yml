@@ -68,6 +68,57 @@ rules:
       - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.501, share_below_f_W: 0.140164, settled_steps: 14854}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionAnticipationNoMap-v0:
+    form: front_load_line
+    hook_height: 22.5
+    eccentricity_offset: [0.31368496092926834, -0.8735672681431645, 3.541091681546791, -6.428570801801298,
+      5.009570020376933]
+    eccentricity_slope: [0.03686793847623171, -0.03376765578346807]
+    fit:
+      seeds: [0, 767]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 198.061, share_below_f_W: 0.002788, settled_steps: 12555}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 197.364, share_below_f_W: 0.00269, settled_steps: 12638}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 197.034, share_below_f_W: 0.002525, settled_steps: 12672}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 198.711, share_below_f_W: 0.00157, settled_steps: 12735}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 198.074, share_below_f_W: 0.001486, settled_steps: 12790}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 197.656, share_below_f_W: 0.00148, settled_steps: 12840}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 199.372, share_below_f_W: 0.001943, settled_steps: 12865}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 198.788, share_below_f_W: 0.001549, settled_steps: 12913}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 198.41, share_below_f_W: 0.00139, settled_steps: 12951}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 200.033, share_below_f_W: 0.012138, settled_steps: 13017}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 199.53, share_below_f_W: 0.008963, settled_steps: 13054}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 199.156, share_below_f_W: 0.007569, settled_steps: 13080}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 200.698, share_below_f_W: 0.025518, settled_steps: 13128}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 200.303, share_below_f_W: 0.023604, settled_steps: 13176}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 199.948, share_below_f_W: 0.020991, settled_steps: 13196}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 201.363, share_below_f_W: 0.041175, settled_steps: 13212}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 201.085, share_below_f_W: 0.0384, settled_steps: 13229}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 200.724, share_below_f_W: 0.035884, settled_steps: 13237}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 202.095, share_below_f_W: 0.061894, settled_steps: 13297}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 201.842, share_below_f_W: 0.058633, settled_steps: 13286}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 201.538, share_below_f_W: 0.055163, settled_steps: 13306}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 202.784, share_below_f_W: 0.090465, settled_steps: 13508}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 202.595, share_below_f_W: 0.087815, settled_steps: 13517}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 202.433, share_below_f_W: 0.08479, settled_steps: 13504}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 203.431, share_below_f_W: 0.131567, settled_steps: 13666}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 203.235, share_below_f_W: 0.12511, settled_steps: 13676}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 203.12, share_below_f_W: 0.122415, settled_steps: 13683}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 203.484, share_below_f_W: 0.159525, settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 203.358, share_below_f_W: 0.154267, settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 203.274, share_below_f_W: 0.152315, settled_steps: 13912}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 202.985, share_below_f_W: 0.173234, settled_steps: 14212}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 202.806, share_below_f_W: 0.165471, settled_steps: 14214}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 202.638, share_below_f_W: 0.160034, settled_steps: 14222}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 202.194, share_below_f_W: 0.178483, settled_steps: 14556}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 201.943, share_below_f_W: 0.169801, settled_steps: 14570}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 201.76, share_below_f_W: 0.165032, settled_steps: 14579}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 201.28, share_below_f_W: 0.181524, settled_steps: 14808}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 200.821, share_below_f_W: 0.167319, settled_steps: 14816}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.501, share_below_f_W: 0.140164, settled_steps: 14854}
+      episodes_per_round: 256
+      env_kwargs: {}
   SlopeTractionEstimation-v0:
     form: front_load_line
     hook_height: 15.0
