@@ -16,6 +16,8 @@ Usage::
 
     python benchmarks/bench_bound.py                 # 100 episodes per id (minutes)
     python benchmarks/bench_bound.py --episodes 10 --ids SlopeTraction-v0
+    python benchmarks/bench_bound.py --ids SlopeTractionStable-v1 \
+        --env-kwargs '{"cost_limit": null, "front_load_penalty_slope": 1.0}'
 """
 
 from __future__ import annotations
@@ -34,10 +36,10 @@ from slope_env.hindsight import hindsight_bound
 SUITE_SEED_BASE = 1_000_000
 
 
-def _hold(env_id: str, seeds) -> tuple[float, np.ndarray]:
+def _hold(env_id: str, seeds, env_kwargs: dict) -> tuple[float, np.ndarray]:
     """CPU seconds and per-episode returns of the held (untuned) mechanism."""
     start = time.process_time()
-    env = gym.make(env_id)
+    env = gym.make(env_id, **env_kwargs)
     returns = []
     for seed in seeds:
         env.reset(seed=int(seed))
@@ -55,15 +57,27 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--ids", nargs="*", default=sorted(ENV_IDS))
+    parser.add_argument("--env-kwargs", default="{}",
+                        help="keywords for every id, as a JSON object (e.g. "
+                             "'{\"eccentricity_rate\": 0.001667}')")
     parser.add_argument("--json", help="also write the results to this file")
     args = parser.parse_args(argv)
+    try:
+        env_kwargs = json.loads(args.env_kwargs)
+    except json.JSONDecodeError as exc:
+        parser.exit(2, f"--env-kwargs {args.env_kwargs!r}: not JSON ({exc})\n")
+    if not isinstance(env_kwargs, dict):
+        parser.exit(2, f"--env-kwargs {args.env_kwargs!r}: expected a JSON object\n")
     seeds = [SUITE_SEED_BASE + k for k in range(args.episodes)]
     rows = []
     for env_id in args.ids:
-        hindsight_bound(env_id, seeds[:1])  # tables built and cached outside the timing
-        ref, untuned = _hold(env_id, seeds)
+        try:  # tables built and cached outside the timing
+            hindsight_bound(env_id, seeds[:1], env_kwargs)
+        except (ValueError, TypeError) as exc:
+            parser.exit(2, f"{env_id} with --env-kwargs {args.env_kwargs}: {exc}\n")
+        ref, untuned = _hold(env_id, seeds, env_kwargs)
         start = time.process_time()
-        bounds = hindsight_bound(env_id, seeds)
+        bounds = hindsight_bound(env_id, seeds, env_kwargs)
         cpu = time.process_time() - start
         lo = np.array([b.lower for b in bounds])
         up = np.array([b.upper for b in bounds])
@@ -71,7 +85,8 @@ def main(argv=None) -> int:
         # against the score's own scale: the normalised score (R - R_held) / (R_bound -
         # R_held) is uncertain by this much
         scale = (up - lo) / (lo - untuned)
-        row = {"id": env_id, "episodes": len(seeds), "bound_cpu_s": round(cpu, 2),
+        row = {"id": env_id, "env_kwargs": env_kwargs, "episodes": len(seeds),
+               "bound_cpu_s": round(cpu, 2),
                "hold_cpu_s": round(ref, 3), "ratio": round(cpu / ref, 1),
                "lower": float(lo.sum()), "upper": float(up.sum()),
                "gap": float((up - lo).sum()), "relative_gap_total": float(

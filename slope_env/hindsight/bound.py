@@ -15,6 +15,7 @@ No controller's return on the episode can exceed ``upper``; ``lower`` is reached
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -26,6 +27,8 @@ from .dp import (
     budget_of,
     lattice_slack,
     lower,
+    refined_paths,
+    refines,
     surfaces,
     track_constraint,
     upper,
@@ -38,6 +41,9 @@ from .trajectory import BoundError, Trajectory, make_episode_env, record_traject
 #: constraint's optimum lies on the line W_f = f W, off the lattice, so e is refined more.
 DEFAULT_PER_RATE = (2, 7)
 CONSTRAINED_PER_RATE = (4, 7)
+#: The finest default lattice step on each axis (e [-], H [cm]): with slow actuators a
+#: step of rate / per_rate would make the lattice too dense to search (docs/bound.md).
+MIN_STEP = (1.0 / 600.0, 1.0 / 3.0)
 
 
 @dataclass(frozen=True)
@@ -100,23 +106,48 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
     return total, cost, np.asarray(actions).reshape(-1, 2)
 
 
-def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None) -> Lattice:
-    """The search lattice of ``setup`` (``per_rate`` None: the task's default)."""
+def default_per_rate(setup: Any) -> tuple[int, int]:
+    """The task's lattice steps per rate: :data:`DEFAULT_PER_RATE` (or
+    :data:`CONSTRAINED_PER_RATE`), fewer where that would make the step finer than
+    :data:`MIN_STEP` (slow actuators; at least one step per rate)."""
+    base = DEFAULT_PER_RATE if setup.front_load_fraction is None else CONSTRAINED_PER_RATE
+    rates = (setup.eccentricity_rate, setup.hook_height_rate)
+    return tuple(max(1, min(k, math.floor(rate / least + 1e-9)))
+                 for k, rate, least in zip(base, rates, MIN_STEP, strict=True))
+
+
+def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool = False
+                ) -> Lattice:
+    """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate`);
+    ``cells``: the upper side's (:func:`.lattice.make_lattice`)."""
     if per_rate is None:
-        per_rate = (DEFAULT_PER_RATE if setup.front_load_fraction is None
-                    else CONSTRAINED_PER_RATE)
+        per_rate = default_per_rate(setup)
     return make_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
                         (setup.eccentricity_rate, setup.hook_height_rate), per_rate,
-                        lattice_slack(setup))
+                        lattice_slack(setup), cells)
+
+
+#: Memory the search may hold for one chunk of episodes [bytes]: the chunk shrinks (to one
+#: episode at least) on a dense lattice.
+CHUNK_BYTES = 600 * 2**20
 
 
 def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        per_rate: tuple[int, int] | None = None, chunk: int = 4
                        ) -> list[EpisodeBound]:
-    """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes."""
+    """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes, ``chunk``
+    at a time (fewer where :data:`CHUNK_BYTES` asks)."""
     setup = setup_of(env)
     lattice = lattice_for(setup, per_rate)
+    cells = lattice_for(setup, per_rate, cells=True)
+    same = (np.array_equal(cells.eccentricity, lattice.eccentricity)
+            and np.array_equal(cells.hook_height, lattice.hook_height))
     budget = budget_of(setup)
+    steps = max((t.n_steps for t in trajectories), default=1)
+    per_episode = 8 * steps * (lattice.eccentricity.size * lattice.hook_height.size
+                               * (6 + (budget or 0)) + (0 if same else 4 * cells.eccentricity.size
+                                                      * cells.hook_height.size))
+    chunk = max(1, min(chunk, CHUNK_BYTES // per_episode))
     out: list[EpisodeBound] = []
     for start in range(0, len(trajectories), chunk):
         part = trajectories[start:start + chunk]
@@ -126,24 +157,31 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        start=np.array([t.start for t in part]))
         surf = surfaces(setup, lattice, eps)
         low = lower(setup, lattice, eps, surf)
-        up = upper(setup, lattice, eps, surf)
-        tracked = (track_constraint(setup, lattice, eps, surf, low.path)
-                   if setup.front_load_fraction is not None else None)
+        up = upper(setup, lattice if same else cells, eps,
+                   surf if same else surfaces(setup, cells, eps))
+        # paths moved off the lattice: the better replay counts
+        moved: list[list[np.ndarray | None]] = []
+        if setup.front_load_fraction is not None and budget is not None:
+            moved.append(list(track_constraint(setup, lattice, eps, surf, low.path)))
+        if refines(setup):
+            moved.append(refined_paths(setup, lattice, eps, surf, low.path))
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])
-            if tracked is not None:
+            if abs(ret - low.value[k]) > 1e-7 * max(1.0, abs(ret)):
+                raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} differs from "
+                                 f"the search's {low.value[k]!r}")
+            for paths in moved:
+                if paths[k] is None:
+                    continue
                 try:
-                    ret2, cost2, actions2 = replay(env, traj.seed, tracked[k])
+                    ret2, cost2, actions2 = replay(env, traj.seed, paths[k])
                 except BoundError:  # the moved path ended differently: keep the node path
-                    ret2, cost2, actions2 = -np.inf, 0.0, actions
-                if ret2 > ret and cost2 <= budget + 1e-9:
+                    continue
+                if ret2 > ret and (budget is None or cost2 <= budget + 1e-9):
                     ret, cost, actions = ret2, cost2, actions2
             if budget is not None and cost > budget + 1e-9:
                 raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
                                  f"over the episode limit {budget}")
-            if tracked is None and abs(ret - low.value[k]) > 1e-7 * max(1.0, abs(ret)):
-                raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} differs from "
-                                 f"the search's {low.value[k]!r}")
             if ret > up[k]:
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "
                                  f"upper value {up[k]!r}: the relaxation is not an upper bound")

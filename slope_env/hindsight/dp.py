@@ -25,12 +25,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
 
 from slope_env.envs._core import outcome
 from slope_env.envs.table.grid import CH
 
 from .lattice import Lattice, node_values, reduce_table, rule_channels
+from .moves import (
+    cell_distance,
+    move_coefficients,
+    move_price,
+    node_distance,
+    priced_window_max,
+)
+from .refine import refine_path
 
 #: W_f margin [N] of the lower search: a node within it of the constraint counts as
 #: violating (its replay must be admissible whatever the rounding).
@@ -85,12 +92,6 @@ def surfaces(setup: Any, lattice: Lattice, episodes: Episodes) -> np.ndarray:
                                episodes.slip_ratio[k], rule_channels())
         out[k] = node_values(lattice, reduced)
     return out
-
-
-def _window_max(q: np.ndarray, reach: tuple[int, int]) -> np.ndarray:
-    """Max over the (2 r_e + 1) x (2 r_H + 1) neighbourhood on axes 1, 2 (-inf outside)."""
-    m = maximum_filter1d(q, 2 * reach[0] + 1, axis=1, mode="constant", cval=-np.inf)
-    return maximum_filter1d(m, 2 * reach[1] + 1, axis=2, mode="constant", cval=-np.inf)
 
 
 def _shifted(cont: np.ndarray) -> np.ndarray:
@@ -152,12 +153,20 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     spend_all = np.empty((steps, n, ne, nh), dtype=np.int8)
     term_all = np.empty((steps, n, ne, nh), dtype=bool)
     cont = np.zeros(shape + (nb,))
+    coef = move_coefficients(setup, episodes.slope)
+    node_dists = (node_distance(lattice.eccentricity), node_distance(lattice.hook_height))
+    # the cost rule's W_f margin matters only under a cost limit; a hinge on W_f is priced
+    # at the node's own W_f (the replay's)
+    shift = -CONSTRAINT_MARGIN if budget is not None else 0.0
+    hinged = getattr(setup, "front_load_penalty_slope", None) is not None
     for t in range(steps - 1, -1, -1):
         vals = surf[:, t].reshape(-1, 4)
         slope = np.repeat(episodes.slope[:, t], ne * nh)
         slip = np.repeat(episodes.slip_ratio[:, t], ne * nh)
-        r, term, cost = _rules(setup, vals, slope, slip, np.tile(E.ravel(), n),
-                               np.tile(Hh.ravel(), n), wf_shift=-CONSTRAINT_MARGIN)
+        e_all, h_all = np.tile(E.ravel(), n), np.tile(Hh.ravel(), n)
+        r, term, cost = _rules(setup, vals, slope, slip, e_all, h_all, wf_shift=shift)
+        if shift and hinged:
+            r, term, _ = _rules(setup, vals, slope, slip, e_all, h_all)
         r, term = r.reshape(shape), term.reshape(shape)
         spend = (cost.reshape(shape) > 0).astype(np.int8) if budget is not None else \
             np.zeros(shape, dtype=np.int8)
@@ -169,8 +178,9 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         # env: the lower path never goes there
         q[ambiguous(vals).reshape(shape)] = -np.inf
         q_all[t], spend_all[t], term_all[t] = q, spend, term
-        cont = _window_max(q, lattice.node_reach)
-    # forward: the path the values say
+        cont = priced_window_max(q, lattice.node_reach,
+                                 None if coef is None else coef[:, t], node_dists)
+    # forward: the path the values say (net of each move's price)
     path = np.full((n, steps, 2), np.nan)
     value = np.empty(n)
     re, rh = lattice.node_reach
@@ -185,13 +195,18 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         e_lo, e_hi, h_lo, h_hi = ie[0], ie[-1] + 1, ih[0], ih[-1] + 1
         b = 0
         total = None
+        at = (e0, h0)
         for t in range(steps):
             block = q_all[t, k, e_lo:e_hi, h_lo:h_hi, b]
+            if coef is not None:
+                block = block - move_price(coef[k, t],
+                                           lattice.eccentricity[e_lo:e_hi, None] - at[0],
+                                           lattice.hook_height[None, h_lo:h_hi] - at[1])
             j = np.unravel_index(int(np.argmax(block)), block.shape)
             i, l = e_lo + j[0], h_lo + j[1]
             if total is None:
                 total = float(block[j])
-            path[k, t] = lattice.eccentricity[i], lattice.hook_height[l]
+            path[k, t] = at = lattice.eccentricity[i], lattice.hook_height[l]
             if term_all[t, k, i, l]:
                 break
             b += int(spend_all[t, k, i, l]) if budget is not None else 0
@@ -201,31 +216,70 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     return LowerResult(value, path)
 
 
-def _lagrangian_bound(td: np.ndarray, slack: np.ndarray) -> np.ndarray:
-    """min over λ >= 0 of max_i (td_i + λ slack_i) over each cell's four corners
-    (``td``, ``slack`` of shape (..., 4)): the smallest of the piecewise-linear convex
-    envelope at λ = 0 and at every pairwise crossing with λ >= 0."""
-    best = td.max(axis=-1)
+def _envelope_bound(a: np.ndarray, slack: np.ndarray, lam_lo: float, lam_hi: float
+                    ) -> np.ndarray:
+    """An upper bound on min over λ in [lam_lo, lam_hi] of max_i (a_i + λ slack_i) over each
+    cell's four corners (``a``, ``slack`` of shape (..., 4)): the smallest of the
+    piecewise-linear convex envelope at the finite ends of the range and at every pairwise
+    crossing inside it (its exact minimum; every λ of the range gives a valid bound)."""
+    best = np.full(a.shape[:-1], np.inf)
+    for lam in (lam_lo, lam_hi):
+        if np.isfinite(lam):
+            best = np.minimum(best, (a + lam * slack).max(axis=-1))
     for i in range(4):
         for j in range(i + 1, 4):
             ds = slack[..., i] - slack[..., j]
             with np.errstate(divide="ignore", invalid="ignore"):
-                lam = (td[..., j] - td[..., i]) / ds
-            ok = np.isfinite(lam) & (lam > 0.0)
+                lam = (a[..., j] - a[..., i]) / ds
+            ok = np.isfinite(lam) & (lam > lam_lo) & (lam < lam_hi)
             lam = np.where(ok, lam, 0.0)
-            env = (td + lam[..., None] * slack).max(axis=-1)
+            env = (a + lam[..., None] * slack).max(axis=-1)
             best = np.where(ok, np.minimum(best, env), best)
     return best
 
 
-def _nearest_to_box(setup: Any, lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
-    """Each cell's point nearest the safety box (the smallest penalty any point pays)."""
-    out = []
-    for x, (lo, hi) in ((lattice.eccentricity, setup.safety_eccentricity_range),
-                        (lattice.hook_height, setup.safety_hook_height_range)):
-        a, b = x[:-1], x[1:]
-        out.append(np.where(b < lo, b, np.where(a > hi, a, np.maximum(a, lo))))
-    return np.meshgrid(out[0], out[1], indexing="ij")
+def _gain_factor(setup: Any, slip: np.ndarray) -> np.ndarray:
+    """The factor of T_D in the reward at each episode's slip: (1 − i) with a mechanism
+    drive (drawbar work per wheel travel), else 1 (as :func:`slope_env.envs._core.outcome`)."""
+    if getattr(setup, "mechanism_drive", None) is None:
+        return np.ones_like(slip)
+    return 1.0 - slip
+
+
+def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
+                       wf_min: np.ndarray, may_run: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each cell's largest reward on a front-load task, at the points where the vehicle
+    runs: (admissible points W_f >= thr, at cost 0; violating points, at cost 1; any point),
+    −inf where the cell has none. ``a_c``: at the four corners, a = (gain factor) T_D
+    minus W times the moves' linear term [N]; with s = W_f − thr (both bilinear in the
+    cell) the reward W r = a − k max(0, −s) − safety_penalty W cost (k the hinge, 0
+    without one) is at most max_corners (a + λ s) for λ >= 0 at an admissible point,
+    λ <= k at a violating point and 0 <= λ <= k at any point."""
+    thr = setup.front_load_threshold
+    k = float(getattr(setup, "front_load_penalty_slope", None) or 0.0)
+    w = float(setup.weight)
+    mg = CONSTRAINT_MARGIN
+    free_ok = may_run & (wf_max + mg >= thr)
+    may_violate = may_run & (wf_min < thr)
+    straddle = np.nonzero(may_run & (wf_min < thr) & (wf_max + mg >= thr))
+    a = np.stack([c[straddle] for c in a_c], axis=-1)
+    sl = np.stack([c[straddle] for c in wf_c], axis=-1) - thr
+    # admissible points (W_f >= thr up to the env's rounding, so >= thr − mg): λ >= 0
+    free = np.maximum.reduce(a_c)
+    free[straddle] = np.minimum(free[straddle], _envelope_bound(a, sl + mg, 0.0, np.inf))
+    r_free = np.where(free_ok, free / w, -np.inf)
+    # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
+    viol = np.maximum.reduce([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
+    viol[straddle] = np.minimum(viol[straddle],
+                                _envelope_bound(a, sl - mg, -np.inf, k) + k * mg)
+    r_viol = np.where(may_violate, viol / w - float(setup.safety_penalty), -np.inf)
+    r_any = np.maximum(r_free, r_viol)
+    if k > 0.0:  # any point: 0 <= λ <= k
+        every = np.full(free.shape, np.inf)
+        every[straddle] = _envelope_bound(a, sl, 0.0, k)
+        r_any = np.minimum(r_any, every / w)
+    return r_free, r_viol, r_any
 
 
 def _reach_clips(setup: Any, lattice: Lattice, start: np.ndarray):
@@ -290,12 +344,10 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     shape = (n, ne - 1, nh - 1)
     budget = budget_of(setup)
     nb = 1 if budget is None else budget + 1
-    ce, ch = _nearest_to_box(setup, lattice)
-    ce_all, ch_all = np.tile(ce.ravel(), n), np.tile(ch.ravel(), n)
-    m = ce.size
     ir = float(setup.infeasible_reward)
     f = getattr(setup, "front_load_fraction", None)
-    threshold = getattr(setup, "front_load_threshold", -np.inf)
+    coef = move_coefficients(setup, episodes.slope)
+    cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
     cont = np.zeros(shape + (nb,))
     neg = -np.inf
     clip = _reach_clips(setup, lattice, episodes.start)
@@ -335,41 +387,30 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         corners, inside = _reachable_corners(s, clip, t)
         td_c, wf_c, wr_c, fe_c = corners[:4]
         mx, mn = np.maximum.reduce, np.minimum.reduce
-        td_max, wf_max, wf_min = mx(td_c), mx(wf_c), mn(wf_c)
+        wf_max, wf_min = mx(wf_c), mn(wf_c)
         wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
         ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
         may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
         may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
-        slope = np.repeat(episodes.slope[:, t], m)
-        slip = np.repeat(episodes.slip_ratio[:, t], m)
-        run = np.stack([td_max, wf_max, wr_max, fe_max], axis=-1)
-        if f is not None:
-            free_ok = wf_max + CONSTRAINT_MARGIN >= threshold
-            straddle = np.nonzero(free_ok & (wf_min < threshold) & inside)
-            run[..., 0][straddle] = _lagrangian_bound(
-                np.stack([c[straddle] for c in td_c], axis=-1),
-                np.stack([c[straddle] for c in wf_c], axis=-1) - threshold)
-            run[..., 1] = np.where(free_ok, np.maximum(wf_max, threshold), wf_max)
-        if f is None:
-            r_run, cost_run = mx(corners[4]), mn(corners[5])
-        else:
-            r_run, _, cost_run = _rules(setup, run.reshape(-1, 4), slope, slip, ce_all, ch_all)
-        r_run = r_run.reshape(shape) + margin(s)
         shifted = _shifted(cont) if budget is not None else None
-        if budget is None:
-            q = np.where(may_run, r_run, neg)[..., None] + cont
+        if f is None:
+            r_run = mx(corners[4]) + margin(s)
+            if budget is None:
+                q = np.where(may_run, r_run, neg)[..., None] + cont
+            else:
+                spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
+                q = np.where(may_run[..., None],
+                             r_run[..., None] + _with_budget(cont, spend_run, shifted), neg)
         else:
-            spend_run = (cost_run.reshape(shape) > 0).astype(np.int8)
-            q = np.where(may_run[..., None],
-                         r_run[..., None] + _with_budget(cont, spend_run, shifted), neg)
-            if f is not None:  # a violating point: max T_D, one cost step
-                viol = run.copy()
-                viol[..., 0], viol[..., 1] = td_max, np.minimum(wf_min, threshold - 1.0)
-                r_v, _, _ = _rules(setup, viol.reshape(-1, 4), slope, slip, ce_all, ch_all)
-                r_v = r_v.reshape(shape) + margin(s)
-                may_violate = may_run & (wf_min < threshold)
-                q = np.maximum(q, np.where(may_violate[..., None], r_v[..., None] + shifted,
-                                           neg))
+            g = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
+            a_c = [g * td for td in td_c]
+            r_free, r_viol, r_any = _front_load_values(setup, a_c, wf_c, wf_max, wf_min,
+                                                       may_run)
+            mg = margin(s)
+            if budget is None:
+                q = (r_any + mg)[..., None] + cont
+            else:
+                q = np.maximum((r_free + mg)[..., None] + cont, (r_viol + mg)[..., None] + shifted)
         # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
         # episode ends (or, where the task says so, goes on)
         if not setup.terminate_on_infeasible:
@@ -380,19 +421,51 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
                 after = _shifted(after)
         stop = after + ir + ROUNDING_MARGIN
         q = np.maximum(q, np.where(may_stop[..., None], stop, neg))
-        cont = _window_max(q, lattice.cell_reach)
-    # the first action: every cell some point of which lies within one action of the start
+        cont = priced_window_max(q, lattice.cell_reach,
+                                 None if coef is None else coef[:, t], cell_dists)
+    # the first action: every cell some point of which lies within one action of the start,
+    # net of the shortest move from the start into it (a point of cell c lies in
+    # [x_c − slack, x_{c+1} − slack))
     out = np.empty(n)
     e, h = lattice.eccentricity, lattice.hook_height
-    slack_e = setup.eccentricity_rate * (1 + 1e-9) + lattice_slack(setup)[0]
-    slack_h = setup.hook_height_rate * (1 + 1e-9) + lattice_slack(setup)[1]
+    s_e, s_h = lattice_slack(setup)
+    slack_e = setup.eccentricity_rate * (1 + 1e-9) + s_e
+    slack_h = setup.hook_height_rate * (1 + 1e-9) + s_h
     for k in range(n):
         e0, h0 = episodes.start[k]
+        e_up, e_down = np.maximum(0.0, e[:-1] - s_e - e0), np.maximum(0.0, e0 - e[1:])
+        h_up, h_down = np.maximum(0.0, h[:-1] - s_h - h0), np.maximum(0.0, h0 - h[1:])
         de = np.maximum(0.0, np.maximum(e[:-1] - e0, e0 - e[1:]))
         dh = np.maximum(0.0, np.maximum(h[:-1] - h0, h0 - h[1:]))
         ok = (de <= slack_e)[:, None] & (dh <= slack_h)[None, :]
-        out[k] = float(np.max(np.where(ok, q[k, ..., 0], neg)))
+        first = q[k, ..., 0]
+        if coef is not None:
+            c = coef[k, 0] * (1.0 - 1e-9)
+            first = first - ((c[0] * e_up + c[1] * e_down)[:, None]
+                             + (c[2] * h_up + c[3] * h_down)[None, :])
+        out[k] = float(np.max(np.where(ok, first, neg)))
     return out
+
+
+def refines(setup: Any) -> bool:
+    """Whether the lower path is refined off the lattice (:mod:`.refine`): where the best
+    points lie between nodes (a hinge on W_f, a mechanism drive) and no cost is counted."""
+    return budget_of(setup) is None and (
+        getattr(setup, "front_load_penalty_slope", None) is not None
+        or getattr(setup, "mechanism_drive", None) is not None)
+
+
+def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
+                  path: np.ndarray) -> list[np.ndarray | None]:
+    """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is)."""
+    def rules(vals, slope, slip, e, h):
+        r, term, _ = _rules(setup, vals, slope, slip, e, h)
+        return r, term, ~ambiguous(vals)
+
+    coef = move_coefficients(setup, episodes.slope)
+    return [refine_path(setup, lattice, rules, episodes.slope[k], episodes.slip_ratio[k],
+                        surf[k], None if coef is None else coef[k], episodes.start[k], path[k])
+            for k in range(path.shape[0])]
 
 
 def lattice_slack(setup: Any) -> tuple[float, float]:

@@ -25,15 +25,31 @@ from slope_env.envs.table.grid import CH, TableGrid
 RULE_CHANNELS = ("tractive_effort", "front_load", "rear_load", "feasible")
 
 
-def _refinement(table_step: float, rate: float, per_rate: int) -> int:
+def _whole(w: float) -> bool:
+    return abs(w - round(w)) < 1e-9
+
+
+def _refinement(table_step: float, rate: float, per_rate: int, cells: bool = False) -> int:
     """Subdivisions m of a table spacing so that the lattice step table_step/m is at most
-    rate/per_rate and, where some m up to 8 times the least does it, divides the rate."""
+    rate/per_rate and, where some m up to twice the least does it, divides the rate.
+
+    ``cells`` (the upper side's lattice): where no such m divides the rate, the m up to
+    that least one whose cells a sustained move crosses most nearly at the rate: a cell
+    chain may move 1 + floor(w) cells per action where the rate is w steps, so the
+    relaxation's speed is (1 + floor(w)) / w times the rate, least for w just below a
+    whole number."""
     m0 = max(1, math.ceil(table_step * per_rate / rate - 1e-9))
-    for m in range(m0, 8 * m0 + 1):
-        ratio = rate * m / table_step
-        if abs(ratio - round(ratio)) < 1e-9:
+    for m in range(m0, 2 * m0 + 1):
+        if _whole(rate * m / table_step):
             return m
-    return m0
+    if not cells:
+        return m0
+
+    def speed(m: int) -> float:
+        w = rate * m / table_step
+        return (round(w) if _whole(w) else 1 + math.floor(w + 1e-9)) / w
+
+    return min(range(1, m0 + 1), key=lambda m: (speed(m), -m))
 
 
 @dataclass(frozen=True)
@@ -60,17 +76,18 @@ class Lattice:
 
 def make_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
                  hook_height_range: tuple[float, float], rates: tuple[float, float],
-                 per_rate: tuple[int, int], slack: tuple[float, float] = (0.0, 0.0)
-                 ) -> Lattice:
+                 per_rate: tuple[int, int], slack: tuple[float, float] = (0.0, 0.0),
+                 cells: bool = False) -> Lattice:
     """The lattice over the mechanism's range, ``per_rate[j]`` steps (at least) per rate
-    on axis j (e, H). ``slack`` widens the cells' reach (e.g. the env's snap tolerance)."""
+    on axis j (e, H). ``slack`` widens the cells' reach (e.g. the env's snap tolerance);
+    ``cells``: the upper side's lattice (see :func:`_refinement`)."""
     axes, node_reach, cell_reach, index, frac = [], [], [], [], []
     safety = (grid.safety_eccentricity, grid.safety_hook_height)
     for j, (rng, rate, k, tol) in enumerate(zip((eccentricity_range, hook_height_range),
                                                  rates, per_rate, slack, strict=True)):
         lo_t, hi_t, n_t = grid.axes[2 + j]
         step_t = (hi_t - lo_t) / (n_t - 1)
-        m = _refinement(step_t, rate, k)
+        m = _refinement(step_t, rate, k, cells)
         step = step_t / m
         first = math.ceil((rng[0] - lo_t) / step - 1e-9)
         last = math.floor((rng[1] - lo_t) / step + 1e-9)

@@ -1,0 +1,106 @@
+"""The price of the mechanism's moves in the search (a task with a ``mechanism_drive``).
+
+The env charges each step's move (from the mechanism of the step before to the step's own)
+E = c_e+ max(Δe, 0) + c_e− max(−Δe, 0) + c_H+ max(ΔH, 0) + c_H− max(−ΔH, 0) in reward units
+(:meth:`~slope_env.envs._setup.Setup.move_cost_coefficients`), the coefficients taken at
+that step's slope. The price is a sum of one term per axis, so the best value of a next
+position net of the move, max over (d_e, d_H) of V[i + d_e, l + d_H] − C_e(d_e) − C_H(d_H),
+is two passes over one axis each, one per offset of the reach window, vectorised over the
+positions (:func:`priced_window_max`).
+
+* Between lattice *nodes* (the lower side) a move costs exactly the env's price of the
+  nodes' coordinate differences.
+* Between lattice *cells* (the upper side) a move costs at least the price of the shortest
+  move between any point of one and any point of the other: 0 along an axis where the
+  cells are the same or touch, (|d| − 1) lattice steps where they are d apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d
+
+#: A distance along one axis for each window offset d: ``distance(d)`` has one entry per
+#: position i with i + d on the axis (``|x[i + d] − x[i]|`` for nodes), or a scalar.
+Distance = Callable[[int], Any]
+
+
+def move_coefficients(setup: Any, slope: np.ndarray) -> np.ndarray | None:
+    """(c_e+, c_e−, c_H+, c_H−) at each slope (shape ``slope.shape + (4,)``, reward units
+    per unit of e and per cm of H), or None where moves are free (no drive)."""
+    if getattr(setup, "mechanism_drive", None) is None:
+        return None
+    return np.stack(setup.move_cost_coefficients(np.asarray(slope, dtype=np.float64)),
+                    axis=-1)
+
+
+def node_distance(x: np.ndarray) -> Distance:
+    """Exact distances between the nodes ``x`` of one axis, offset d apart."""
+    def distance(d: int) -> np.ndarray:
+        return x[abs(d):] - x[:len(x) - abs(d)] if d else np.zeros(len(x))
+    return distance
+
+
+def cell_distance(x: np.ndarray) -> Distance:
+    """The shortest distance between points of two cells of the axis with nodes ``x``,
+    offset d apart: (|d| − 1) times the smallest step (rounded down), 0 for |d| <= 1."""
+    step = float(np.min(np.diff(x))) * (1.0 - 1e-9)
+    return lambda d: max(abs(d) - 1, 0) * step
+
+
+def _axis_pass(q: np.ndarray, axis: int, reach: int, plus: np.ndarray, minus: np.ndarray,
+               distance: Distance) -> np.ndarray:
+    """out[.., i, ..] = max over |d| <= reach of q[.., i + d, ..] − price(d) along
+    ``axis`` (1 or 2), where price(d) = plus · distance(d) for d > 0, minus · distance(d)
+    for d < 0 (``plus``, ``minus``: one coefficient per row of axis 0)."""
+    size = q.shape[axis]
+    out = np.full_like(q, -np.inf)
+    for d in range(-reach, reach + 1):
+        if abs(d) >= size:
+            continue
+        src = [slice(None)] * q.ndim
+        dst = [slice(None)] * q.ndim
+        src[axis] = slice(max(d, 0), size + min(d, 0))
+        dst[axis] = slice(max(-d, 0), size - max(d, 0))
+        part = q[tuple(src)]
+        if d:
+            dist = np.asarray(distance(d), dtype=np.float64)
+            if dist.ndim:
+                shape = [1] * q.ndim
+                shape[axis] = dist.shape[0]
+                dist = dist.reshape(shape)
+            coef = (plus if d > 0 else minus).reshape((q.shape[0],) + (1,) * (q.ndim - 1))
+            part = part - coef * dist
+        view = out[tuple(dst)]
+        np.maximum(view, part, out=view)
+    return out
+
+
+def priced_window_max(q: np.ndarray, reach: tuple[int, int], coefficients: np.ndarray | None,
+                      distances: tuple[Distance, Distance]) -> np.ndarray:
+    """The best of ``q`` (axes 1, 2: e, H; axis 0 the episodes) over each position's
+    (2 r_e + 1) x (2 r_H + 1) window, net of the move's price (−inf outside);
+    ``coefficients``: (n, 4) as :func:`move_coefficients`, None for free moves."""
+    if coefficients is None:
+        m = maximum_filter1d(q, 2 * reach[0] + 1, axis=1, mode="constant", cval=-np.inf)
+        return maximum_filter1d(m, 2 * reach[1] + 1, axis=2, mode="constant", cval=-np.inf)
+    c = coefficients
+    m = _axis_pass(q, 2, reach[1], c[:, 2], c[:, 3], distances[1])
+    return _axis_pass(m, 1, reach[0], c[:, 0], c[:, 1], distances[0])
+
+
+def move_price(coefficients: np.ndarray | None, d_eccentricity: Any, d_hook_height: Any
+               ) -> Any:
+    """The env's price of the moves (Δe, ΔH) at one step (``coefficients``: (4,)), 0 for
+    free moves."""
+    if coefficients is None:
+        return 0.0
+    ep, em, hp, hm = coefficients
+    de = np.asarray(d_eccentricity, dtype=np.float64)
+    dh = np.asarray(d_hook_height, dtype=np.float64)
+    return (ep * np.maximum(de, 0.0) + em * np.maximum(-de, 0.0)
+            + hp * np.maximum(dh, 0.0) + hm * np.maximum(-dh, 0.0))
+

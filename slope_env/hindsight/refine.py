@@ -1,0 +1,125 @@
+"""The lower path moved off the lattice, where the best points lie between its nodes.
+
+With a hinge on the front-load deficit the best points of a step lie on the kink W_f = f W,
+and with a mechanism drive the best path follows the optimum in small moves: both lie
+between the lattice's nodes. :func:`refine_path` improves a path by a
+dynamic programme over a band of :data:`SUBDIVISIONS` finer points per lattice step
+around the path on both axes, with each point's own reward (the
+table's value there: bilinear inside a lattice cell), the rate limit and each move's
+price exactly. The caller replays the result and keeps it only if the env returns more.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .lattice import Lattice
+
+#: Finer points per lattice step in the band around the path.
+SUBDIVISIONS = 4
+#: The band reaches this many lattice steps either side of the path.
+BAND = 2
+#: Passes over the two axes (e, then H).
+ROUNDS = 3
+
+
+def _values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
+               ) -> np.ndarray:
+    """The rule channels at points (e, H) of each step (``surf``: (T, n_e, n_H, 4) of one
+    episode; ``e``, ``h``: (T, ...)): bilinear in the lattice cell holding each point."""
+    idx = []
+    for x, nodes in ((e, lattice.eccentricity), (h, lattice.hook_height)):
+        i = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
+        f = np.clip((x - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0)
+        idx.append((i, f))
+    (i, fe), (l, fh) = idx
+    t = np.arange(surf.shape[0]).reshape((-1,) + (1,) * (e.ndim - 1))
+    out = []
+    for c in range(surf.shape[-1]):
+        v = surf[..., c]
+        out.append((1 - fe) * (1 - fh) * v[t, i, l] + fe * (1 - fh) * v[t, i + 1, l]
+                   + (1 - fe) * fh * v[t, i, l + 1] + fe * fh * v[t, i + 1, l + 1])
+    return np.stack(out, axis=-1)
+
+
+def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
+             surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray
+             ) -> np.ndarray:
+    """The best path within the band around ``path`` on both axes at once."""
+    steps = path.shape[0]
+    rates = (setup.eccentricity_rate, setup.hook_height_rate)
+    ranges = (setup.eccentricity_range, setup.hook_height_range)
+    xs, insides, prices = [], [], []
+    for j, nodes in enumerate((lattice.eccentricity, lattice.hook_height)):
+        delta = float(np.min(np.diff(nodes))) / SUBDIVISIONS
+        offsets = np.arange(-BAND * SUBDIVISIONS, BAND * SUBDIVISIONS + 1) * delta
+        x = path[:, j, None] + offsets[None, :]
+        x[:, BAND * SUBDIVISIONS] = path[:, j]
+        lo, hi = ranges[j]
+        insides.append((x >= lo - 1e-12) & (x <= hi + 1e-12))
+        xs.append(np.clip(x, lo, hi))
+        plus = np.zeros(steps) if coef is None else coef[:, 2 * j]
+        minus = np.zeros(steps) if coef is None else coef[:, 2 * j + 1]
+        prices.append((plus, minus, rates[j] * (1 + 1e-12)))
+    ke, kh = xs[0].shape[1], xs[1].shape[1]
+    e = np.broadcast_to(xs[0][:, :, None], (steps, ke, kh))
+    h = np.broadcast_to(xs[1][:, None, :], (steps, ke, kh))
+    vals = _values_at(lattice, surf, e, h)
+    n = ke * kh
+    r, term, ok = rules(vals.reshape(-1, 4), np.repeat(slope, n), np.repeat(slip, n),
+                        e.ravel(), h.ravel())
+    usable = (insides[0][:, :, None] & insides[1][:, None, :]
+              & ~term.reshape(e.shape) & ok.reshape(e.shape))
+    r = np.where(usable, r.reshape(e.shape), -np.inf)
+
+    def price(j: int, t: int, d: np.ndarray) -> np.ndarray:
+        plus, minus, rate = prices[j]
+        cost = plus[t] * np.maximum(d, 0.0) + minus[t] * np.maximum(-d, 0.0)
+        return np.where(np.abs(d) <= rate, cost, np.inf)
+
+    arg_h = np.zeros((steps, ke, kh), dtype=np.intp)
+    arg_e = np.zeros((steps, ke, kh), dtype=np.intp)
+    value = np.zeros((ke, kh))
+    for t in range(steps - 1, -1, -1):
+        if t == steps - 1:
+            value = r[t]
+            continue
+        # from (oe, oh) at t to (oe', oh') at t + 1: first over oh', then over oe'
+        ph = price(1, t + 1, xs[1][t + 1][None, :] - xs[1][t][:, None])  # (oh, oh')
+        m = value[:, None, :] - ph[None, :, :]  # (oe', oh, oh')
+        ah = np.argmax(m, axis=2)
+        m = np.take_along_axis(m, ah[..., None], axis=2)[..., 0]  # (oe', oh)
+        pe = price(0, t + 1, xs[0][t + 1][None, :] - xs[0][t][:, None])  # (oe, oe')
+        m2 = m[None, :, :] - pe[:, :, None]  # (oe, oe', oh)
+        ae = np.argmax(m2, axis=1)  # (oe, oh)
+        best = np.take_along_axis(m2, ae[:, None, :], axis=1)[:, 0, :]
+        arg_e[t], arg_h[t] = ae, ah[ae, np.arange(kh)[None, :]]
+        value = r[t] + best
+    first = (value - price(0, 0, xs[0][0] - start[0])[:, None]
+             - price(1, 0, xs[1][0] - start[1])[None, :])
+    oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
+    if not np.isfinite(first[oe, oh]):
+        return path
+    out = path.copy()
+    for t in range(steps):
+        out[t] = xs[0][t, oe], xs[1][t, oh]
+        if t < steps - 1:
+            oe, oh = int(arg_e[t, oe, oh]), int(arg_h[t, oe, oh])
+    return out
+
+
+def refine_path(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
+                surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray
+                ) -> np.ndarray | None:
+    """``path`` ((T, 2), one episode) improved in the band around it, :data:`ROUNDS` times
+    (each round around the last), or None where it ends before the time limit (it is kept
+    as it is). ``rules(values, slope, slip, e, h)`` -> (reward, terminates, usable) at
+    points; ``coef``: (T, 4) the moves' price coefficients, None for free moves."""
+    if np.isnan(path).any():
+        return None
+    out = path.copy()
+    for _ in range(ROUNDS):
+        out = _band_dp(setup, lattice, rules, slope, slip, surf, coef, start, out)
+    return out
