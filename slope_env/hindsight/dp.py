@@ -2,20 +2,25 @@
 
 The state of the search is the mechanism's lattice position and, on a task with an
 episode cost limit, the cost spent so far. One action moves each coordinate by at most
-its rate; the episode ends at its time limit or where the vehicle cannot run.
+its rate; the episode ends at its time limit or where the vehicle cannot run. With a
+mechanism drive each move is priced (:mod:`.moves`) at the slope of the step it is made in.
 
 * **Lower**: over lattice *nodes*, exactly reachable from one another, with each node's
-  own reward and cost (a W_f margin of :data:`CONSTRAINT_MARGIN` N keeps rounding from
-  turning a feasible node into a violating one). Backtracking gives the node path; the
-  path is a real controller's, and :mod:`.certify` replays it in the env.
+  own reward and cost (under a cost limit, a W_f margin of :data:`CONSTRAINT_MARGIN` N
+  keeps rounding from turning a feasible node into a violating one) and each move's exact
+  price. Backtracking gives the node path; the path is a real controller's, and
+  :mod:`.bound` replays it in the env.
 * **Upper**: over lattice *cells*, each reaching every cell that some point of it can
   reach, each worth the most any point of it can earn: the maximum over its corners of
-  T_D (bilinear inside a table cell), minus the smallest penalty of its points; under a
-  front-load constraint, its cost-free value is the Lagrangian bound
-  min_{λ≥0} max_corners (T_D + λ (W_f − f W)) (every admissible point satisfies
-  T_D ≤ T_D + λ (W_f − f W), and the right side is bilinear too), and a violating point
-  is worth at most max T_D at cost 1. Every controller's (e, H) path passes through a
-  chain of cells this search allows, earning no more than the cells' values: the result
+  T_D (bilinear inside a table cell), minus the smallest penalty of its points. On a
+  front-load task, with a = (gain factor) T_D and s = W_f − f W (both bilinear in a
+  cell): an admissible point (s ≥ 0, cost 0) is worth at most the Lagrangian bound
+  min_{λ≥0} max_corners (a + λ s), a violating one (cost 1) at most min_{λ≤k} of the same
+  (k the hinge ``front_load_penalty_slope``, 0 without one: there a + k s is the reward
+  exactly), and, without a cost limit, any point at most min_{0≤λ≤k}. A move between two
+  cells costs at least the price of the shortest move between their points. Every
+  controller's (e, H) path passes through a chain of cells this search allows, earning
+  no more than the cells' values and paying no less than their moves' prices: the result
   bounds every controller's return from above.
 """
 
