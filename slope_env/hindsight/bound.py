@@ -33,7 +33,7 @@ from .dp import (
     track_constraint,
     upper,
 )
-from .lattice import Lattice, make_lattice
+from .lattice import Lattice, make_lattice, node_lattice
 from .trajectory import BoundError, Trajectory, make_episode_env, record_trajectories
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
@@ -119,12 +119,13 @@ def default_per_rate(setup: Any) -> tuple[int, int]:
 def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool = False
                 ) -> Lattice:
     """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate`);
-    ``cells``: the upper side's (:func:`.lattice.make_lattice`)."""
+    ``cells``: the upper side's (:func:`.lattice.make_lattice`), else the lower side's
+    (:func:`.lattice.node_lattice`)."""
     if per_rate is None:
         per_rate = default_per_rate(setup)
-    return make_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
-                        (setup.eccentricity_rate, setup.hook_height_rate), per_rate,
-                        lattice_slack(setup), cells)
+    args = (setup.grid, setup.eccentricity_range, setup.hook_height_range,
+            (setup.eccentricity_rate, setup.hook_height_rate), per_rate, lattice_slack(setup))
+    return make_lattice(*args, cells=True) if cells else node_lattice(*args)
 
 
 #: Memory the search may hold for one chunk of episodes [bytes]: the chunk shrinks (to one

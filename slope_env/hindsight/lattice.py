@@ -121,6 +121,36 @@ def make_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
                    tuple(index), tuple(frac))
 
 
+def node_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
+                 hook_height_range: tuple[float, float], rates: tuple[float, float],
+                 per_rate: tuple[int, int], slack: tuple[float, float] = (0.0, 0.0)
+                 ) -> Lattice:
+    """The lower side's lattice: :func:`make_lattice`'s, except on an axis where its step
+    does not divide the rate (a slow actuator: the table's lines admit no such step). There
+    the nodes lie every rate/per_rate from the range's low end (and at its high end), off
+    the table's lines, so a node path moves at the full rate: a node's value is the table's
+    interpolation there all the same (:func:`node_values`)."""
+    base = make_lattice(grid, eccentricity_range, hook_height_range, rates, per_rate, slack)
+    axes = [base.eccentricity, base.hook_height]
+    reach, index, frac = list(base.node_reach), list(base.table_index), list(base.table_fraction)
+    for j, (rng, rate, k) in enumerate(zip((eccentricity_range, hook_height_range), rates,
+                                           per_rate, strict=True)):
+        step = float(np.min(np.diff(axes[j])))
+        if _whole(rate / step):
+            continue
+        step = rate / k
+        nodes = rng[0] + step * np.arange(math.floor((rng[1] - rng[0]) / step + 1e-9) + 1)
+        if nodes[-1] < rng[1] - 1e-9 * step:
+            nodes = np.append(nodes, rng[1])
+        nodes[-1] = min(nodes[-1], rng[1])
+        table = grid.nodes(2 + j)
+        cell = np.clip(np.searchsorted(table, nodes, side="right") - 1, 0, len(table) - 2)
+        axes[j], reach[j] = nodes, k
+        index[j] = cell.astype(np.intp)
+        frac[j] = (nodes - table[cell]) / (table[cell + 1] - table[cell])
+    return Lattice(axes[0], axes[1], tuple(reach), tuple(reach), tuple(index), tuple(frac))
+
+
 def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.ndarray,
                  channels: tuple[int, ...]) -> np.ndarray:
     """The table at each (slope, slip) pair, as the env interpolates it (clamped to the

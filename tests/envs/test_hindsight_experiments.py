@@ -220,6 +220,11 @@ def test_slow_actuators_get_a_coarser_lattice_and_a_valid_bound():
     env = gym.make("SlopeTractionStable-v1", **HINGE, **SLOW, **SHORT)
     setup = env.unwrapped.setup
     assert default_per_rate(setup) == (1, 1)
+    nodes = lattice_for(setup)
+    for x, rate, reach in ((nodes.eccentricity, setup.eccentricity_rate, nodes.node_reach[0]),
+                           (nodes.hook_height, setup.hook_height_rate, nodes.node_reach[1])):
+        # a node path moves at the full rate
+        assert reach * np.max(np.diff(x)) == pytest.approx(rate, rel=1e-9)
     cells = lattice_for(setup, cells=True)
     step_h = np.min(np.diff(cells.hook_height))
     # the cells a chain crosses per action move it no faster than 3 % above the rate
