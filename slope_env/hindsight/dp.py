@@ -76,7 +76,7 @@ class Episodes:
     start: np.ndarray  # (n, 2): (e0, H0)
 
 
-def _rules(setup: Any, values: np.ndarray, slope: np.ndarray, slip: np.ndarray,
+def rules_at(setup: Any, values: np.ndarray, slope: np.ndarray, slip: np.ndarray,
            e: np.ndarray, h: np.ndarray, wf_shift: float = 0.0):
     """Reward, termination and cost of the task's rules at points: ``values`` (N, 4)
     holds the :data:`~.lattice.RULE_CHANNELS`."""
@@ -169,9 +169,9 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         slope = np.repeat(episodes.slope[:, t], ne * nh)
         slip = np.repeat(episodes.slip_ratio[:, t], ne * nh)
         e_all, h_all = np.tile(E.ravel(), n), np.tile(Hh.ravel(), n)
-        r, term, cost = _rules(setup, vals, slope, slip, e_all, h_all, wf_shift=shift)
+        r, term, cost = rules_at(setup, vals, slope, slip, e_all, h_all, wf_shift=shift)
         if shift and hinged:
-            r, term, _ = _rules(setup, vals, slope, slip, e_all, h_all)
+            r, term, _ = rules_at(setup, vals, slope, slip, e_all, h_all)
         r, term = r.reshape(shape), term.reshape(shape)
         spend = (cost.reshape(shape) > 0).astype(np.int8) if budget is not None else \
             np.zeros(shape, dtype=np.int8)
@@ -383,7 +383,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
             run_nodes = s.reshape(-1, 4).copy()
             run_nodes[:, 1:3] = np.maximum(np.abs(run_nodes[:, 1:3]), 1.0)
             run_nodes[:, 3] = 1.0
-            r_nodes, _, c_nodes = _rules(setup, run_nodes, np.repeat(episodes.slope[:, t],
+            r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(episodes.slope[:, t],
                                                                        ne * nh),
                                          np.repeat(episodes.slip_ratio[:, t], ne * nh),
                                          e_nodes, h_nodes)
@@ -464,7 +464,7 @@ def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.nda
                   path: np.ndarray) -> list[np.ndarray | None]:
     """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is)."""
     def rules(vals, slope, slip, e, h):
-        r, term, _ = _rules(setup, vals, slope, slip, e, h)
+        r, term, _ = rules_at(setup, vals, slope, slip, e, h)
         return r, term, ~ambiguous(vals)
 
     coef = move_coefficients(setup, episodes.slope)

@@ -25,7 +25,7 @@ BAND = 2
 ROUNDS = 3
 
 
-def _values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
+def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
                ) -> np.ndarray:
     """The rule channels at points (e, H) of each step (``surf``: (T, n_e, n_H, 4) of one
     episode; ``e``, ``h``: (T, ...)): bilinear in the lattice cell holding each point."""
@@ -66,7 +66,7 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
     ke, kh = xs[0].shape[1], xs[1].shape[1]
     e = np.broadcast_to(xs[0][:, :, None], (steps, ke, kh))
     h = np.broadcast_to(xs[1][:, None, :], (steps, ke, kh))
-    vals = _values_at(lattice, surf, e, h)
+    vals = values_at(lattice, surf, e, h)
     n = ke * kh
     r, term, ok = rules(vals.reshape(-1, 4), np.repeat(slope, n), np.repeat(slip, n),
                         e.ravel(), h.ravel())

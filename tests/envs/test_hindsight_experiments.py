@@ -17,7 +17,7 @@ import pytest
 import slope_env  # noqa: F401
 from slope_env.hindsight import BoundError, hindsight_bound
 from slope_env.hindsight.bound import bound_trajectories, default_per_rate, lattice_for
-from slope_env.hindsight.dp import Episodes, _rules, lower, upper
+from slope_env.hindsight.dp import Episodes, lower, rules_at, upper
 from slope_env.hindsight.lattice import Lattice
 from slope_env.hindsight.moves import (
     cell_distance,
@@ -25,7 +25,7 @@ from slope_env.hindsight.moves import (
     node_distance,
     priced_window_max,
 )
-from slope_env.hindsight.refine import _values_at
+from slope_env.hindsight.refine import values_at
 from slope_env.hindsight.trajectory import record_trajectories
 
 HINGE = {"cost_limit": None, "front_load_penalty_slope": 1.0}
@@ -94,8 +94,8 @@ def _planted(hinge: float | None, drive: bool, seed: int = 0):
 def _path_return(setup, lattice, eps, surf, coefficients, path) -> float:
     """The return of a (continuous) path under the planted rules."""
     path = np.asarray(path, dtype=np.float64)
-    vals = _values_at(lattice, surf[0], path[:, None, 0], path[:, None, 1])[:, 0]
-    r, _, _ = _rules(setup, vals, eps.slope[0], eps.slip_ratio[0], path[:, 0], path[:, 1])
+    vals = values_at(lattice, surf[0], path[:, None, 0], path[:, None, 1])[:, 0]
+    r, _, _ = rules_at(setup, vals, eps.slope[0], eps.slip_ratio[0], path[:, 0], path[:, 1])
     prev = np.vstack([eps.start[0], path[:-1]])
     price = sum(move_price(None if coefficients is None else coefficients[t],
                            *(path[t] - prev[t])) for t in range(len(path)))
