@@ -10,11 +10,12 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.vector import AutoresetMode
 
 import slope_env  # noqa: F401
 from slope_env.envs import ENV_IDS
 from slope_env.envs._core import CONSTRAINED_INFO_KEYS, INFO_KEYS
-from slope_env.envs.wrappers import SafetyGymnasiumStep
+from slope_env.envs.wrappers import SafetyGymnasiumStep, SafetyGymnasiumVectorStep
 from slope_env.model.constrained import (
     DEFAULT_COST_TOLERANCE,
     DEFAULT_FRONT_LOAD_FRACTION,
@@ -228,6 +229,140 @@ def test_safety_gymnasium_step_needs_a_cost():
     assert env.cost_limit is None
     with pytest.raises(KeyError, match="cost"):
         env.step(np.zeros(1, np.float32))
+
+
+def test_safety_gymnasium_step_refuses_a_vector_env():
+    venv = gym.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(TypeError, match="SafetyGymnasiumVectorStep"):
+        SafetyGymnasiumStep(venv)
+    with pytest.raises(TypeError, match="SafetyGymnasiumStep"):
+        SafetyGymnasiumVectorStep(gym.make(ID))
+
+
+# ---- its vector form ------------------------------------------------------------------
+VEC_STEPS, EPISODE = 60, 25  # episodes of 25 steps: every copy ends twice
+
+
+def _vector_actions(num_envs: int) -> np.ndarray:
+    """Actions that drive some copies across W_f = f W and keep others clear of it."""
+    rng = np.random.default_rng(7)
+    actions = rng.uniform(-1, 1, (VEC_STEPS, num_envs, 2)).astype(np.float32)
+    actions[:, 0::2] = (1.0, -1.0)  # full speed to e = 0.3, H = 0: crosses W_f = f W
+    return actions
+
+
+def _single_costs(mode: AutoresetMode, num_envs: int, actions: np.ndarray) -> np.ndarray:
+    """Costs that single SafetyGymnasiumStep envs give the vector env's steps, per mode."""
+    costs = np.zeros((VEC_STEPS, num_envs))
+    for k in range(num_envs):
+        env = SafetyGymnasiumStep(gym.make(ID, max_episode_steps=EPISODE))
+        env.reset(seed=10 + k)
+        ended = False
+        for t in range(VEC_STEPS):
+            if ended and mode == AutoresetMode.NEXT_STEP:
+                env.reset()  # the vector env's reset step: action ignored, no cost
+                ended = False
+                continue
+            _, _, costs[t, k], terminated, truncated, _ = env.step(actions[t, k])
+            ended = terminated or truncated
+            if ended and mode != AutoresetMode.NEXT_STEP:
+                env.reset()  # SAME_STEP resets in the step; DISABLED by the caller's mask
+                ended = False
+    return costs
+
+
+@pytest.mark.parametrize("mode", list(AutoresetMode))
+def test_safety_gymnasium_vector_step_gives_the_six_tuple_of_each_copy(mode):
+    n = 4
+    venv = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point",
+                        max_episode_steps=EPISODE, autoreset_mode=mode)
+    ref = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point",
+                       max_episode_steps=EPISODE, autoreset_mode=mode)
+    env = SafetyGymnasiumVectorStep(venv)
+    assert env.cost_limit == 2.0 and env.num_envs == n
+    assert env.single_observation_space == ref.single_observation_space
+    assert env.action_space == ref.action_space
+    obs, info = env.reset(seed=10)
+    r_obs, r_info = ref.reset(seed=10)
+    np.testing.assert_array_equal(obs, r_obs)
+    assert set(info) == set(r_info)
+    actions = _vector_actions(n)
+    costs = np.zeros((VEC_STEPS, n))
+    for t in range(VEC_STEPS):
+        out = env.step(actions[t])
+        assert len(out) == 6
+        obs, reward, cost, terminated, truncated, info = out
+        r_obs, r_reward, r_term, r_trunc, r_info = ref.step(actions[t])
+        np.testing.assert_array_equal(obs, r_obs)
+        np.testing.assert_array_equal(reward, r_reward)
+        np.testing.assert_array_equal(terminated, r_term)
+        np.testing.assert_array_equal(truncated, r_trunc)
+        np.testing.assert_array_equal(info["cost"], r_info["cost"])  # infos unchanged
+        assert isinstance(cost, np.ndarray) and cost.dtype == np.float64
+        assert cost.shape == (n,) and set(np.unique(cost)) <= {0.0, 1.0}
+        costs[t] = cost
+        if mode == AutoresetMode.DISABLED and (terminated | truncated).any():
+            mask = terminated | truncated
+            env.reset(options={"reset_mask": mask})
+            ref.reset(options={"reset_mask": mask})
+    expected = _single_costs(mode, n, actions)
+    assert expected.sum() >= 5 and (expected == 0).sum() >= 5  # the test sees both
+    np.testing.assert_array_equal(costs, expected)
+
+
+def test_safety_gymnasium_vector_step_counts_the_step_that_ends_an_episode():
+    """SAME_STEP: the ended copy's info is the new episode's; its cost is the last step's."""
+    venv = gym.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point",
+                        max_episode_steps=1, autoreset_mode=AutoresetMode.SAME_STEP)
+    env = SafetyGymnasiumVectorStep(venv)
+    env.reset(seed=4, options={"slope": 0.0, "slip_ratio": 0.3})
+    _, _, cost, _, truncated, info = env.step(np.array([[1.0, -1.0], [0.0, 0.0]], np.float32))
+    assert truncated.all()
+    np.testing.assert_array_equal(cost, info["final_info"]["cost"])
+
+
+class _TwoStepCost(gym.Env):
+    """Episodes of two steps costing 1 and 2; the reset's info reports a cost of 0.5."""
+
+    observation_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, np.float32), {"cost": 0.5}
+
+    def step(self, action):
+        self.t += 1
+        return np.zeros(1, np.float32), 0.0, self.t == 2, False, {"cost": float(self.t)}
+
+
+@pytest.mark.parametrize("mode, expected", [
+    (AutoresetMode.NEXT_STEP, [1, 2, 0, 1, 2, 0]),  # the reset step took no step: no cost
+    (AutoresetMode.SAME_STEP, [1, 2, 1, 2, 1, 2]),  # the ended step's cost, not the reset's
+    (AutoresetMode.DISABLED, [1, 2, 1, 2, 1, 2]),   # (reset by the caller)
+])
+def test_safety_gymnasium_vector_step_on_gymnasiums_sync_vector_env(mode, expected):
+    env = SafetyGymnasiumVectorStep(gym.vector.SyncVectorEnv([_TwoStepCost] * 2,
+                                                             autoreset_mode=mode))
+    env.reset(seed=0)
+    costs = []
+    for _ in expected:
+        _, _, cost, terminated, _, _ = env.step(np.zeros((2, 1), np.float32))
+        np.testing.assert_array_equal(cost, [cost[0]] * 2)
+        costs.append(cost[0])
+        if mode == AutoresetMode.DISABLED and terminated.any():
+            env.reset(options={"reset_mask": terminated})
+    assert costs == expected
+
+
+def test_safety_gymnasium_vector_step_needs_a_cost():
+    env = SafetyGymnasiumVectorStep(gym.make_vec("Pendulum-v1", num_envs=2,
+                                                 vectorization_mode="sync"))
+    env.reset(seed=0)
+    assert env.cost_limit is None
+    with pytest.raises(KeyError, match="cost"):
+        env.step(np.zeros((2, 1), np.float32))
 
 
 def test_sb3_adapter_passes_the_constrained_keys():
