@@ -121,9 +121,11 @@ def make_training_env(
     if is_slope_env(env_id):
         from slope_env.envs.sb3 import make_sb3_vec_env
 
-        # info_keys=(): PPO needs no per-copy info dicts (building them costs ms per step)
+        # info_keys=(): PPO needs no per-copy info dicts (building them costs ms per step);
+        # torch_threads=None: train.py (--threads) and the sweep set torch's threads
         venv = VecMonitor(make_sb3_vec_env(env_id, num_envs=n_envs, seed=seed,
-                                           info_keys=list(info_keys), **(env_kwargs or {})))
+                                           info_keys=list(info_keys), torch_threads=None,
+                                           **(env_kwargs or {})))
     else:
         venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {},
                             vec_env_cls=DummyVecEnv)

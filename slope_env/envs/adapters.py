@@ -13,6 +13,10 @@ for what each suite takes as it is and what needs an adapter (and why), tested i
 * :class:`TianshouVectorEnv`: the native vector env behind Tianshou's ``BaseVectorEnv``
   calls (``step(action, id)`` on a subset of copies, ``reset(env_id=...)`` of the copies
   that ended, an array of per-copy info dicts), with no autoreset.
+
+The ``make_*`` helpers also set torch's intra-op threads for the process (their
+``torch_threads`` keyword, default ``"auto"``: one thread, announced in a warning when
+that lowers the count; ``None`` leaves torch alone): see :mod:`slope_env.envs.threads`.
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
+
+from .threads import AUTO, TorchThreads, limit_torch_threads
 
 __all__ = ["TERMINATION_REASONS", "NumericInfo", "TianshouVectorEnv", "make_torchrl_env",
            "make_tianshou_env"]
@@ -71,16 +77,20 @@ class NumericInfo(VectorWrapper):
         return obs, reward, terminated, truncated, self._numeric(info)
 
 
-def make_torchrl_env(env_id: str = "SlopeTraction-v0", num_envs: int = 8, **kwargs: Any):
+def make_torchrl_env(env_id: str = "SlopeTraction-v0", num_envs: int = 8,
+                     torch_threads: TorchThreads = AUTO, **kwargs: Any):
     """A TorchRL env of ``num_envs`` copies of the native vector env (``SAME_STEP``).
 
     ``torchrl.envs.GymWrapper(NumericInfo(gym.make_vec(env_id, num_envs,
     vectorization_mode="vector_entry_point", autoreset_mode=SAME_STEP, **kwargs)))``;
     batch size ``[num_envs]``, every info key a tensor in the rollout's ``"next"``.
+    ``torch_threads``: :func:`~slope_env.envs.threads.limit_torch_threads`.
     """
     from torchrl.envs import GymWrapper
 
     import slope_env  # noqa: F401 - registers the ids
+
+    limit_torch_threads(torch_threads, "make_torchrl_env")
 
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                         autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
@@ -209,9 +219,15 @@ class TianshouVectorEnv:
 
 
 def make_tianshou_env(env_id: str = "SlopeTraction-v0", num_envs: int = 8,
-                      **kwargs: Any) -> TianshouVectorEnv:
-    """``num_envs`` copies of the native vector env for a Tianshou ``Collector``."""
+                      torch_threads: TorchThreads = AUTO, **kwargs: Any) -> TianshouVectorEnv:
+    """``num_envs`` copies of the native vector env for a Tianshou ``Collector``.
+
+    ``kwargs`` go to the env; ``torch_threads``:
+    :func:`~slope_env.envs.threads.limit_torch_threads`.
+    """
     import slope_env  # noqa: F401 - registers the ids
+
+    limit_torch_threads(torch_threads, "make_tianshou_env")
 
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                         autoreset_mode=AutoresetMode.DISABLED, **kwargs)

@@ -24,6 +24,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from ._core import CONSTRAINED_INFO_KEYS, INFO_KEYS
+from .threads import AUTO, TorchThreads, limit_torch_threads
 from .vector import SlopeTractionVectorEnv
 
 __all__ = ["SB3VecEnv", "make_sb3_vec_env"]
@@ -120,12 +121,15 @@ class SB3VecEnv(VecEnv):
 
 def make_sb3_vec_env(env_id: str = "SlopeTraction-v0", num_envs: int = 8,
                      seed: int | None = None, info_keys: Sequence[str] | None = None,
-                     **kwargs: Any) -> SB3VecEnv:
+                     torch_threads: TorchThreads = AUTO, **kwargs: Any) -> SB3VecEnv:
     """An SB3 ``VecEnv`` of ``num_envs`` copies of a registered SlopeTraction id.
 
     ``kwargs`` go to the environment (e.g. ``clinometer_noise``); ``seed`` seeds the
-    first reset (copy k gets ``seed + k``).
+    first reset (copy k gets ``seed + k``). ``torch_threads`` sets torch's intra-op
+    threads for the process (:func:`~slope_env.envs.threads.limit_torch_threads`: by
+    default one, with a warning when that lowers the count; ``None`` leaves torch alone).
     """
+    limit_torch_threads(torch_threads, "make_sb3_vec_env")
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                         autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
     out = SB3VecEnv(venv, info_keys=info_keys)
