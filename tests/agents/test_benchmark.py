@@ -39,7 +39,7 @@ def test_matrix_rejects_bad_input():
         Matrix.build(["no_such_algo"])
     with pytest.raises(ValueError, match="seeds repeat"):
         _tiny(seeds=[1, 1])
-    with pytest.raises(ValueError, match="n_blocks"):
+    with pytest.raises(ValueError, match="blocks"):
         _tiny(n_episodes=3)
     with pytest.raises(ValueError, match="at least one"):
         _tiny(tasks=[])

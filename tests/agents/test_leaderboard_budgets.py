@@ -45,7 +45,8 @@ def planted(tmp_path_factory):
                 evaluations = evaluations[:-1]  # a run that lacks its last budget
             write_json(ledger_path(out, key), {
                 "key": key, "status": "done", "kind": "learner", "algo": algo, "task": TASK,
-                "seed": seed, "timesteps": m.timesteps[algo], "train_wall_time_s": 1.0,
+                "seed": seed, "n_episodes": m.n_episodes, "timesteps": m.timesteps[algo],
+                "train_wall_time_s": 1.0,
                 "agents": {algo: base["agents"]["paper_rule"]},
                 "budgets": {"evaluations": evaluations}})
     return {"out": out, "matrix": m}
@@ -53,7 +54,7 @@ def planted(tmp_path_factory):
 
 def test_the_equal_budget_table_holds_each_learners_gain_at_each_budget(planted):
     m = planted["matrix"]
-    res = gather(m, planted["out"], n_resamples=200)
+    res = gather(m, planted["out"], n_resamples=200, replay=False)  # planted records
     table = res["equal_budgets"][TASK]
     assert m.budgets == list(BUDGET_STEPS)
     assert table["budgets"] == [10_000, 30_000, 100_000, 300_000]  # 1e6: above both budgets
@@ -96,7 +97,7 @@ def test_the_leaderboard_writes_the_table_and_rliables_sample_efficiency_curves(
     monkeypatch.setattr(plot_utils, "plot_sample_efficiency_curve", spy_curve)
     monkeypatch.setattr(library, "get_interval_estimates", spy_intervals)
     out = planted["out"]
-    written = write_results(planted["matrix"], out)
+    written = write_results(planted["matrix"], out, trust_ledger=True)  # no models
     assert out / "sample_efficiency.png" in written
     assert (out / "sample_efficiency.png").stat().st_size > 10_000
     assert calls["curve"] == 2 and calls["intervals"] >= 1  # one curve per learner
@@ -123,6 +124,7 @@ def test_a_trial_result_carries_its_per_budget_gains():
 
 def test_no_budget_records_no_table(planted, tmp_path):
     m = planted["matrix"]
-    res = gather(Matrix(**{**m.to_dict(), "budgets": [10**6]}), planted["out"], n_resamples=50)
+    res = gather(Matrix(**{**m.to_dict(), "budgets": [10**6]}), planted["out"], n_resamples=50,
+                 replay=False)
     assert res["equal_budgets"] == {}
     assert "equal env-step budgets" not in leaderboard_markdown(res, [])
