@@ -7,6 +7,13 @@ by more than its bootstrap CI; the set-point baselines (oracle, paper_rule, untu
 have zero cost; the oracle passes its own policy-map acceptance -- on a front-load task
 judged by the T_D gap and the front-load margin (the optimum is a ridge:
 docs/constrained.md), elsewhere by ``PolicyMap.passes``.
+
+The per-step claims (regret, zero cost, the policy map) hold where the oracle is the
+per-step optimum: it reads the slope and the slip as the tasks measure them and its
+mechanism reaches its target within a step. On the experiments that take one of these
+away (a slow ballast, no slip meter, a noisy clinometer: docs/experiments.md) the oracle
+is late or misled by design, its deficit priced by the hinge; there only the bound holds
+(no agent above it).
 """
 
 from __future__ import annotations
@@ -26,6 +33,21 @@ REGRET_TOL = 0.001
 #: the table's interpolation.
 SETTLED_MARGIN_SLACK = 0.002
 SETPOINT_BASELINES = ("greedy_oracle", "paper_rule", "untuned")
+#: The keywords by which an experiment takes the per-step optimum away from the oracle.
+LATE_OR_MISLED = {"eccentricity_rate", "hook_height_rate", "slip_sensor", "clinometer_noise"}
+PER_STEP_IDS = [i for i, kwargs in ENV_IDS.items() if not LATE_OR_MISLED & set(kwargs)]
+
+
+def _per_step(env_id: str) -> None:
+    if env_id not in PER_STEP_IDS:
+        pytest.skip(f"{env_id}: the oracle is not the per-step optimum there "
+                    f"({sorted(LATE_OR_MISLED & set(ENV_IDS[env_id]))})")
+
+
+def test_the_experiments_take_the_per_step_optimum_away():
+    late = {i for i in ENV_IDS if i not in PER_STEP_IDS}
+    assert {"SlopeTractionAnticipation-v0", "SlopeTractionEstimation-v0"} <= late
+    assert "SlopeTractionStable-v1" in PER_STEP_IDS
 
 
 @pytest.fixture(scope="module", params=list(ENV_IDS))
@@ -38,6 +60,7 @@ def bench(request):
 
 def test_oracle_regret_is_never_below_the_tolerance(bench):
     env_id, out = bench
+    _per_step(env_id)
     oracle = out["results"]["greedy_oracle"]
     weight = out["report"]["vehicle_weight_N"]
     worst = min(float(ep.info["regret"].min()) for ep in oracle.episodes)
@@ -63,6 +86,7 @@ def test_no_agent_passes_the_bound_and_the_oracle_beats_the_setpoint_baselines(b
 
 def test_setpoint_baselines_have_zero_cost(bench):
     env_id, out = bench
+    _per_step(env_id)
     agents = out["report"]["agents"]
     names = SETPOINT_BASELINES + (("front_load_tracker",)
                                   if ENV_IDS[env_id].get("front_load_fraction") else ())
@@ -73,6 +97,7 @@ def test_setpoint_baselines_have_zero_cost(bench):
 
 def test_oracle_passes_its_own_policy_map_acceptance(bench):
     env_id, out = bench
+    _per_step(env_id)
     pm = out["maps"]["greedy_oracle"]
     dev = out["report"]["agents"]["greedy_oracle"]["policy_map"]
     assert dev["max_td_gap_frac_W"] <= ACCEPTANCE.td_tol_near, (env_id, dev)
