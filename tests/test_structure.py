@@ -17,6 +17,7 @@ For each package (``slope_env``, ``agents``):
 from __future__ import annotations
 
 import ast
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -216,3 +217,18 @@ def test_the_checker_sees_what_it_checks(tmp_path):
     assert "pkg.forward imports ['f'] without using them" in problems
     assert "import circle" in problems
     assert "pkg imports" not in problems and "pkg only" not in problems  # a documented API
+
+
+def test_the_readme_is_a_front_page_holding_the_two_commands():
+    """README.md stays a front page (at most 8 KB; the rest lives in docs/) and is the
+    source of the two commands: the one .ci/run calls among them."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.encode("utf-8")) <= 8 * 1024
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert "bash scripts/test.sh" in ci
+    for command in ("bash scripts/main.sh", "bash scripts/test.sh"):
+        assert command in readme, command
+    links = re.findall(r"\]\(((?:docs/|CHANGELOG)[^)#]*)", readme)
+    assert links
+    for link in links:
+        assert (ROOT / link).exists(), link
