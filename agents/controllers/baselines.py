@@ -331,6 +331,38 @@ class FrontLoadTrackerAgent(SetpointAgent):
         return e, np.full(obs.shape[0], self.hook_height_range[0])
 
 
+class DeadBandAgent(BaselineAgent):
+    """A set-point agent with a dead band on each axis: an axis holds (action 0) while its
+    target is within ``band`` of the current setting, and steers to the target as the
+    agent would once it is farther. Where moving the mechanism costs energy
+    (``mechanism_drive``) this stops the chase of the readings' noise and of small
+    changes of the optimum that pay less than the move.
+
+    ``eccentricity_band`` [-] and ``hook_height_band`` [cm] >= 0 (0: the agent itself)."""
+
+    name = "dead_band"
+
+    def __init__(self, agent: SetpointAgent, eccentricity_band: float,
+                 hook_height_band: float):
+        if not (np.isfinite(eccentricity_band) and np.isfinite(hook_height_band)
+                and eccentricity_band >= 0 and hook_height_band >= 0):
+            raise ValueError(f"bands ({eccentricity_band!r}, {hook_height_band!r}): need "
+                             "finite numbers >= 0")
+        self.agent = agent
+        self.bands = (float(eccentricity_band), float(hook_height_band))
+        if hasattr(agent, "bind_envs"):
+            self.bind_envs = agent.bind_envs
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        steps = []
+        for target, column, band, rate in zip(
+                self.agent.targets(obs), (OBS_ECCENTRICITY, OBS_HOOK_HEIGHT), self.bands,
+                (self.agent.eccentricity_rate, self.agent.hook_height_rate), strict=True):
+            move = target - obs[:, column]
+            steps.append(np.where(np.abs(move) <= band, 0.0, move) / rate)
+        return np.stack(steps, axis=1)
+
+
 class RandomAgent(BaselineAgent):
     """Uniform random actions in ``[-1, 1]^d`` from a seeded generator."""
 

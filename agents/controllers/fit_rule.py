@@ -64,6 +64,7 @@ class Samples:
     soil: np.ndarray  # soil index (0 without a random soil)
     front_load: np.ndarray  # W_f at the mechanism the controller set [N]
     settled: np.ndarray  # the mechanism has reached its target at least once this episode
+    reward: np.ndarray  # the env's reward of the step
 
 
 def admissible_box(setup: Any) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -108,7 +109,7 @@ def collect(env_id: str, targets: Callable[[np.ndarray], tuple[np.ndarray, np.nd
                         & (np.abs(h_t - obs[:, 3]) <= s.hook_height_rate))
             action = np.stack([(e_t - obs[:, 2]) / s.eccentricity_rate,
                                (h_t - obs[:, 3]) / s.hook_height_rate], axis=1)
-            new_obs, _, _, _, info = venv.step(np.clip(action, -1, 1).astype(np.float32))
+            new_obs, reward, _, _, info = venv.step(np.clip(action, -1, 1).astype(np.float32))
             rows["measured_slope"].append(obs[:, 0].copy())
             rows["measured_slip"].append(obs[:, 1].copy())
             rows["slope"].append(np.asarray(info["slope"], dtype=np.float64))
@@ -117,6 +118,7 @@ def collect(env_id: str, targets: Callable[[np.ndarray], tuple[np.ndarray, np.nd
                                            dtype=np.int64))
             rows["front_load"].append(np.asarray(info["front_load"], dtype=np.float64))
             rows["settled"].append(settled.copy())
+            rows["reward"].append(np.asarray(reward, dtype=np.float64))
             obs = new_obs
     finally:
         venv.close()
@@ -238,13 +240,16 @@ def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
     steps there, once the mechanism has first reached its target, are below f W at most
     :data:`LINE_COST_SHARE` of the cost limit's share of steps (after a jump of the slip
     the rate limit holds e above its new target for a step or two, so the margin at the
-    targets alone does not bound it)."""
+    targets alone does not bound it). Where moves cost energy (a ``mechanism_drive``) the
+    one kept is the one with the most reward per step on those episodes' rollouts instead:
+    the reward carries the moves' energy, which the targets alone do not."""
     venv = make_training_vector_env(env_id, 1)
     setup = venv.unwrapped.setup
     # a limit priced by a hinge (no cost limit): the line with the most reward at its
     # targets, T_D − k max(0, f W − W_f), whatever its share below f W
     hinged = setup.cost_limit is None and setup.front_load_penalty_slope is not None
     max_below = np.inf if hinged else LINE_COST_SHARE * venv.unwrapped.cost_limit_for(1)
+    priced_moves = setup.mechanism_drive is not None
     venv.close()
     f_w = setup.front_load_fraction * setup.weight
 
@@ -269,10 +274,12 @@ def fit_front_load_line(env_id: str, n_episodes: int = N_EPISODES
             below = (float((check.front_load[check.settled] < f_w).mean())
                      if check.settled.any() else 1.0)
             trials.append({"hook_height": h, "quantile": q, "mean_T_D_N": round(mean_td, 3),
+                           "mean_reward": round(float(check.reward.mean()), 6),
                            "share_below_f_W": round(below, 6),
                            "settled_steps": int(check.settled.sum())})
-            if below <= max_below and (best is None or mean_td > best[0]):
-                best = (mean_td, rule)
+            score = float(check.reward.mean()) if priced_moves else mean_td
+            if below <= max_below and (best is None or score > best[0]):
+                best = (score, rule)
     if best is None:
         raise RuntimeError(f"{env_id}: no front-load line keeps W_f >= f W on all but "
                            f"{max_below} of its training steps")

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.controllers.baselines import make_baseline
+from agents.controllers.baselines import DeadBandAgent, make_baseline
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import suite_seeds
 
@@ -47,6 +47,17 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
     "noise_0.02": (BASE_ID, dict(HINGE_BASE, clinometer_noise=0.02, slip_sensor="speeds",
                                  wheel_speed_noise=0.2, ground_speed_noise=0.5), (4, 7)),
     "estimation": ("SlopeTractionEstimation-v0", {}, (4, 7)),
+    # energy: moves of the mechanism cost energy (slope_env.model.mechanism_drive); the
+    # drive's defaults (greased rolling guides, a ball screw), then less efficient drives
+    # and sliding guides (docs/experiments.md, "Energy")
+    "drive_default": (BASE_ID, dict(HINGE_BASE, mechanism_drive={}), (4, 7)),
+    "drive_eta0.4": (BASE_ID, dict(HINGE_BASE, mechanism_drive={"efficiency": 0.4}), (4, 7)),
+    "drive_mu0.15_eta0.4": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
+        "ballast_friction": 0.15, "efficiency": 0.4}), (4, 7)),
+    "drive_mu0.15_eta0.3": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
+        "ballast_friction": 0.15, "efficiency": 0.3}), (4, 7)),
+    "drive_mu0.15_eta0.25": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
+        "ballast_friction": 0.15, "efficiency": 0.25}), (4, 7)),
 }
 
 #: the margins (fractions of W) the oracle's own margin is chosen from
@@ -71,35 +82,49 @@ def fit_margin(env_id: str) -> tuple[float, dict[str, float]]:
 
 BASELINE_NAMES = ("greedy_oracle", "fitted_rule", "paper_rule", "untuned")
 
+#: the dead bands the greedy oracle's is chosen from where moves cost energy, as fractions
+#: of each axis's rate (per step)
+DEAD_BANDS = (0.0, 0.0625, 0.125, 0.25, 0.5, 1.0)
+
+
+def dead_band_oracle(env: Any, band: float) -> DeadBandAgent:
+    """The greedy oracle holding each axis while its target is within ``band`` of the
+    axis's rate of the current setting (:class:`~agents.controllers.baselines.
+    DeadBandAgent`)."""
+    oracle = make_baseline("greedy_oracle", env)
+    return DeadBandAgent(oracle, band * oracle.eccentricity_rate,
+                         band * oracle.hook_height_rate)
+
+
+def fit_dead_band(env_id: str, kwargs: dict[str, Any]) -> tuple[float, dict[str, float]]:
+    """The band of :data:`DEAD_BANDS` that gives :func:`dead_band_oracle` the highest
+    return on :data:`MARGIN_SEEDS` (and every band's total)."""
+    pool = EnvPool(env_id, len(MARGIN_SEEDS), kwargs)
+    try:
+        totals = {b: float(sum(e.rewards.sum() for e in pool.run(
+            dead_band_oracle(pool.envs[0], b), MARGIN_SEEDS))) for b in DEAD_BANDS}
+    finally:
+        pool.close()
+    return max(totals, key=totals.get), {str(b): round(v, 4) for b, v in totals.items()}
+
 
 def lower_returns(env_id: str, kwargs: dict[str, Any], seeds: np.ndarray,
                   per_rate: tuple[int, int]) -> np.ndarray:
-    """The replayed return of the hindsight search's lower path on each seed (the better
-    of its node path and, under a front-load limit, that path moved onto the limit)."""
-    from slope_env.hindsight.bound import _flat_of, lattice_for, replay, setup_of
-    from slope_env.hindsight.dp import Episodes, lower, surfaces, track_constraint
-    from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
+    """The hindsight bound's ``lower`` on each seed: the replayed return of its best path
+    (the node path, or that path refined off the lattice; :func:`slope_env.hindsight.
+    hindsight_bound`)."""
+    from slope_env.hindsight import hindsight_bound
 
-    env = make_episode_env(env_id, kwargs)
-    setup = setup_of(env)
-    lattice = lattice_for(setup, per_rate)
-    out = []
-    trajs = record_trajectories(env, seeds)
-    for start in range(0, len(trajs), 4):
-        part = trajs[start:start + 4]
-        eps = Episodes(slope=np.stack([t.slope for t in part]),
-                       slip_ratio=np.stack([t.slip_ratio for t in part]),
-                       flats=[_flat_of(setup, t.soil) for t in part],
-                       start=np.array([t.start for t in part]))
-        surf = surfaces(setup, lattice, eps)
-        low = lower(setup, lattice, eps, surf)
-        paths = [low.path]
-        if setup.front_load_fraction is not None:
-            paths.append(track_constraint(setup, lattice, eps, surf, low.path))
-        for k, traj in enumerate(part):
-            out.append(max(replay(env, traj.seed, p[k])[0] for p in paths))
-    env.close()
-    return np.array(out)
+    return np.array([b.lower for b in hindsight_bound(env_id, seeds, kwargs, per_rate)])
+
+
+def _energies(agent_name: str, episodes: list[Any]) -> dict[str, float]:
+    """Where moves cost energy: the mean per episode of the moves' energy and of the
+    drawbar work [N·cm] (``info["mechanism_energy"]``, ``info["drawbar_work"]``)."""
+    if not episodes or "mechanism_energy" not in episodes[0].info:
+        return {}
+    return {f"{agent_name}_{key}_Ncm": float(np.mean([e.info[key].sum() for e in episodes]))
+            for key in ("mechanism_energy", "drawbar_work")}
 
 
 def measure(name: str, n_episodes: int) -> dict[str, Any]:
@@ -114,6 +139,15 @@ def measure(name: str, n_episodes: int) -> dict[str, Any]:
             eps = pool.run(agent, seeds)
             returns[agent_name] = np.array([e.rewards.sum() for e in eps])
             out[f"{agent_name}_cost"] = float(np.mean([e.info["cost"].sum() for e in eps]))
+            out.update(_energies(agent_name, eps))
+        if pool.envs[0].unwrapped.mechanism_drive is not None:
+            # where moves cost energy: the greedy oracle with the dead band it does best
+            # with on training seeds (what holding still is worth)
+            band, out["dead_band_totals"] = fit_dead_band(env_id, kwargs)
+            out["dead_band"] = band
+            eps = pool.run(dead_band_oracle(pool.envs[0], band), seeds)
+            returns["greedy_oracle_dead_band"] = np.array([e.rewards.sum() for e in eps])
+            out.update(_energies("greedy_oracle_dead_band", eps))
     finally:
         pool.close()
     t0 = time.process_time()
@@ -131,15 +165,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--candidates", nargs="+", default=list(CANDIDATES),
                         choices=list(CANDIDATES))
-    parser.add_argument("--fit-margins", action="store_true",
-                        help="print the greedy oracle's best margin on each experiment id")
+    parser.add_argument("--fit-margins", nargs="*", metavar="ID", default=None,
+                        help="print the greedy oracle's best margin on these ids (none "
+                             "named: every experiment id)")
     parser.add_argument("--output", type=Path, default=None,
                         help="JSON file to write (merged with its existing entries)")
     args = parser.parse_args(argv)
-    if args.fit_margins:
+    if args.fit_margins is not None:
         from slope_env.envs.registration import EXPERIMENTS
 
-        for env_id in EXPERIMENTS.values():
+        for env_id in args.fit_margins or EXPERIMENTS.values():
             best, totals = fit_margin(env_id)
             print(f"{env_id}: margin {best}  (returns {totals})", flush=True)
         return 0

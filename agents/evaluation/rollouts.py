@@ -16,7 +16,8 @@ from agents.environments import is_slope_env, make_env, register_envs
 #: per-step ``info`` entries recorded by :func:`run_episodes` (those the env provides)
 INFO_KEYS = (
     "tractive_effort", "T_D_opt", "regret", "e_opt", "H_opt", "cost", "slope", "slip_ratio",
-    "eccentricity", "hook_height", "front_load", "rear_load",
+    "eccentricity", "hook_height", "front_load", "rear_load", "mechanism_energy",
+    "drawbar_work",
 )
 
 

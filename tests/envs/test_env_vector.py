@@ -17,12 +17,14 @@ from slope_env.envs._core import INFO_KEYS
 #: The documented float32 tolerance of the vector env against single envs (docs/envs.md,
 #: "Vector env"): rtol 1e-6 plus an absolute tolerance by unit. Measured worst cases
 #: (260 random steps, every id): T_D 2.6e-4 N, axle loads 1.2e-3 N, H_opt 5e-5 cm,
-#: sinkages 2e-7 cm, slope and slip 6e-8, reward 4e-8.
+#: sinkages 2e-7 cm, slope and slip 6e-8, reward 4e-8. The energies of a task with a
+#: mechanism drive [N·cm]: T_D's tolerance over the wheel travel s_0 = 7.07 cm.
 RTOL = 1e-6
-ATOL = {"N": 2e-3, "cm": 1e-4, "-": 1e-6}
+ATOL = {"N": 2e-3, "cm": 1e-4, "N·cm": 1.5e-2, "-": 1e-6}
 UNIT = {"tractive_effort": "N", "T_D_opt": "N", "regret": "N", "front_load": "N",
         "rear_load": "N", "H_opt": "cm", "front_sinkage": "cm", "rear_sinkage": "cm",
-        "hook_height": "cm", "H_opt_unconstrained": "cm", "T_D_opt_unconstrained": "N"}
+        "hook_height": "cm", "H_opt_unconstrained": "cm", "T_D_opt_unconstrained": "N",
+        "drawbar_work": "N·cm", "mechanism_energy": "N·cm"}
 #: clinometer, slip meter (or wheel speed [cm/s]), e, H [cm]; then the ground speed [cm/s]
 #: and the terrain previews [rad] where a task has them
 OBS_ATOL = np.array([1e-6, 1e-5, 1e-6, 1e-4])
