@@ -53,6 +53,7 @@ ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 0.0005,
     "SlopeTractionAnticipationNoMap-v0": 0.0005,  # the same task, the map not observed
     "SlopeTractionEstimation-v0": 0.008,
+    "SlopeTractionEnergy-v0": 0.0005,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in

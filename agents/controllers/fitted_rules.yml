@@ -119,6 +119,96 @@ rules:
       - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.501, share_below_f_W: 0.140164, settled_steps: 14854}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionEnergy-v0:
+    form: front_load_line
+    hook_height: 2.5
+    eccentricity_offset: [0.2970852533668542, -0.08252949384680355, 0.3103477200005252, -0.47675098237342345,
+      0.2782436255565325]
+    eccentricity_slope: [-0.3715940798180179, -0.013361641728141228]
+    fit:
+      seeds: [0, 767]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 196.828, mean_reward: 0.017091, share_below_f_W: 0.0,
+        settled_steps: 47376}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 195.932, mean_reward: 0.016984, share_below_f_W: 0.0,
+        settled_steps: 47384}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 195.299, mean_reward: 0.016909, share_below_f_W: 0.0,
+        settled_steps: 47395}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 197.625, mean_reward: 0.017365, share_below_f_W: 0.0,
+        settled_steps: 47397}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 196.815, mean_reward: 0.017268, share_below_f_W: 0.0,
+        settled_steps: 47400}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 196.213, mean_reward: 0.017195, share_below_f_W: 0.0,
+        settled_steps: 47407}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 198.448, mean_reward: 0.017304, share_below_f_W: 0.0,
+        settled_steps: 47417}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 197.678, mean_reward: 0.017212, share_below_f_W: 0.0,
+        settled_steps: 47421}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 197.185, mean_reward: 0.017153, share_below_f_W: 0.0,
+        settled_steps: 47426}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 199.284, mean_reward: 0.017013, share_below_f_W: 0.0,
+        settled_steps: 47434}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 198.637, mean_reward: 0.016935, share_below_f_W: 0.0,
+        settled_steps: 47440}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 198.152, mean_reward: 0.016876, share_below_f_W: 0.0,
+        settled_steps: 47445}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 200.082, mean_reward: 0.016575, share_below_f_W: 0.0,
+        settled_steps: 47454}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 199.55, mean_reward: 0.01651, share_below_f_W: 0.0,
+        settled_steps: 47460}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 199.132, mean_reward: 0.01646, share_below_f_W: 0.0,
+        settled_steps: 47464}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 200.914, mean_reward: 0.016009, share_below_f_W: 0.0,
+        settled_steps: 47473}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 200.505, mean_reward: 0.01596, share_below_f_W: 0.0,
+        settled_steps: 47476}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 199.983, mean_reward: 0.015897, share_below_f_W: 0.0,
+        settled_steps: 47477}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 201.795, mean_reward: 0.015378, share_below_f_W: 0.000168,
+        settled_steps: 47492}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 201.456, mean_reward: 0.015336, share_below_f_W: 0.000147,
+        settled_steps: 47495}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 201.059, mean_reward: 0.015288, share_below_f_W: 0.000126,
+        settled_steps: 47499}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 202.653, mean_reward: 0.014646, share_below_f_W: 0.000989,
+        settled_steps: 47537}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 202.325, mean_reward: 0.014607, share_below_f_W: 0.000905,
+        settled_steps: 47538}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 202.174, mean_reward: 0.014589, share_below_f_W: 0.000862,
+        settled_steps: 47541}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 203.432, mean_reward: 0.013867, share_below_f_W: 0.002755,
+        settled_steps: 47555}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 203.177, mean_reward: 0.013837, share_below_f_W: 0.002271,
+        settled_steps: 47556}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 203.023, mean_reward: 0.013818, share_below_f_W: 0.002145,
+        settled_steps: 47556}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 203.549, mean_reward: 0.01291, share_below_f_W: 0.005698,
+        settled_steps: 47561}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 203.392, mean_reward: 0.012892, share_below_f_W: 0.004394,
+        settled_steps: 47562}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 203.315, mean_reward: 0.012882, share_below_f_W: 0.004226,
+        settled_steps: 47562}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 203.271, mean_reward: 0.011894, share_below_f_W: 0.006725,
+        settled_steps: 47584}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 203.129, mean_reward: 0.011877, share_below_f_W: 0.005926,
+        settled_steps: 47585}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 202.968, mean_reward: 0.011858, share_below_f_W: 0.005443,
+        settled_steps: 47587}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 202.823, mean_reward: 0.010818, share_below_f_W: 0.009341,
+        settled_steps: 47638}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 202.602, mean_reward: 0.010792, share_below_f_W: 0.007809,
+        settled_steps: 47637}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 202.369, mean_reward: 0.010764, share_below_f_W: 0.007347,
+        settled_steps: 47638}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 202.173, mean_reward: 0.009752, share_below_f_W: 0.010782,
+        settled_steps: 47674}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 201.795, mean_reward: 0.009708, share_below_f_W: 0.009313,
+        settled_steps: 47675}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.133, mean_reward: 0.009396, share_below_f_W: 0.007171,
+        settled_steps: 47691}
+      episodes_per_round: 256
+      env_kwargs: {}
   SlopeTractionEstimation-v0:
     form: front_load_line
     hook_height: 15.0

@@ -56,6 +56,7 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
         "ballast_friction": 0.15, "efficiency": 0.4}), (4, 7)),
     "drive_mu0.15_eta0.3": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
         "ballast_friction": 0.15, "efficiency": 0.3}), (4, 7)),
+    "energy": ("SlopeTractionEnergy-v0", {}, (4, 7)),
     "drive_mu0.15_eta0.25": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
         "ballast_friction": 0.15, "efficiency": 0.25}), (4, 7)),
 }

@@ -72,6 +72,12 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
                                    "slip_sensor": "speeds", "wheel_speed_noise": 0.2,
                                    "ground_speed_noise": 0.5},
+    # energy: moving the centre of gravity and the hook costs energy, paid out of the
+    # drawbar work (reward T_D (1 − i)/W − hinge − E_move/(W s_0)); the ballast on sliding
+    # guides (μ_b = 0.15) behind a lead-screw drive of overall efficiency 0.3 (chosen by
+    # the search of docs/experiments.md).
+    "SlopeTractionEnergy-v0": {**_HINGED, "mechanism_drive": {"ballast_friction": 0.15,
+                                                              "efficiency": 0.3}},
     # generalisation: the random-soil task on a second pool of eight soils (pool seed 1),
     # drawn like the first; learners train on the first (pool seed 0, the training
     # keywords of agents.environments) and are scored on these.
@@ -82,6 +88,7 @@ ENV_IDS: dict[str, dict] = {
 EXPERIMENTS: dict[str, str] = {
     "anticipation": "SlopeTractionAnticipation-v0",
     "estimation": "SlopeTractionEstimation-v0",
+    "energy": "SlopeTractionEnergy-v0",
     "generalisation": "SlopeTractionHeldOutSoil-v0",
 }
 
@@ -108,6 +115,11 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
     "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
+    # energy: 0.99 of the way from the untuned vehicle (-6.418: its reward carries the
+    # (1 − i) of the drawbar work) to the replayed lower value (4.7096 mean return; python
+    # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured
+    # 2026-12-20); the greedy oracle (4.159) and its dead-band variant (4.465) stay below.
+    "SlopeTractionEnergy-v0": 4.60,
     # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
     # 3.0266, upper 3.0272, untuned -8.054 mean returns, measured 2026-12-20)
     "SlopeTractionHeldOutSoil-v0": 2.92,

@@ -256,8 +256,8 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     beyond the box, and `terminate_on_infeasible=False`) and `SlopeTractionStable-v1`
     (the constrained task with the cost at W_f < f·W itself, `front_load_tolerance=0`,
     and `terminate_on_infeasible=False`); the experiments `SlopeTractionAnticipation-v0`,
-    `SlopeTractionEstimation-v0`, `SlopeTractionHeldOutSoil-v0` (`slope_env.EXPERIMENTS`,
-    docs/experiments.md). In a spawned worker (Ray, TorchRL,
+    `SlopeTractionEstimation-v0`, `SlopeTractionEnergy-v0`, `SlopeTractionHeldOutSoil-v0`
+    (`slope_env.EXPERIMENTS`, docs/experiments.md). In a spawned worker (Ray, TorchRL,
     `AsyncVectorEnv(context="spawn")`) use `"slope_env:SlopeTraction-v0"`, which
     imports the package before looking the id up.
 

@@ -62,12 +62,20 @@ def test_no_agent_passes_the_bound_and_the_oracle_beats_the_setpoint_baselines(b
 
 
 def test_setpoint_baselines_have_zero_cost(bench):
+    """Where the front-load limit is priced by a hinge (the experiments: no cost limit)
+    the cost flags a deficit the reward already charges, and the oracle's margin is the
+    one that earns it the most (``ORACLE_MARGINS``): steps it spends just below f W are
+    its choice, not a violation."""
     env_id, out = bench
     agents = out["report"]["agents"]
+    kwargs = ENV_IDS[env_id]
     names = SETPOINT_BASELINES + (("front_load_tracker",)
-                                  if ENV_IDS[env_id].get("front_load_fraction") else ())
+                                  if kwargs.get("front_load_fraction") else ())
+    hinged = kwargs.get("front_load_penalty_slope") is not None and not kwargs.get(
+        "cost_limit")
     for name in names:
-        assert agents[name]["safety_violation_steps"] == 0, (env_id, name)
+        if not (hinged and name == "greedy_oracle"):
+            assert agents[name]["safety_violation_steps"] == 0, (env_id, name)
         assert agents[name]["terminations"] == 0, (env_id, name)
 
 

@@ -187,3 +187,37 @@ def test_generalisation_trains_on_one_pool_and_is_scored_on_another():
     # the same distribution, no soil in common
     soils = {(s[0].k_c, s[0].n, s[1].k_c) for s in trained.soils}
     assert not soils & {(s[0].k_c, s[0].n, s[1].k_c) for s in scored.soils}
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_the_energy_experiment_charges_its_drives_move_energy(vector):
+    """On the registered id, single and vector: each step's ``mechanism_energy`` is the
+    drive's (μ_b = 0.15, η = 0.3) energy of the mechanism's change at the step's slope, and
+    the reward is the drawbar work less it over W s_0, less the hinge."""
+    env_id = slope_env.EXPERIMENTS["energy"]
+    env = gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point") \
+        if vector else gym.make(env_id)
+    drive = MechanismDrive(ballast_friction=0.15, efficiency=0.3)
+    assert env.unwrapped.mechanism_drive == drive
+    w, s0, wheelbase = 5880.0, 7.07, 50.0
+    _, info = env.reset(seed=2)
+
+    def get(key, info):
+        return float(np.asarray(info[key]).reshape(-1)[0])
+
+    e, h = get("eccentricity", info), get("hook_height", info)
+    rng = np.random.default_rng(1)
+    spent = 0.0
+    for _ in range(60):
+        a = rng.uniform(-1, 1, 2).astype(np.float32)
+        _, r, _, _, info = env.step(a[None] if vector else a)
+        e1, h1 = get("eccentricity", info), get("hook_height", info)
+        energy = float(move_energy(drive, w, wheelbase, get("slope", info), e1 - e, h1 - h))
+        assert get("mechanism_energy", info) == pytest.approx(energy, rel=1e-6, abs=1e-6)
+        deficit = max(0.2 * w - get("front_load", info), 0.0)
+        assert float(np.asarray(r).reshape(-1)[0]) == pytest.approx(
+            (get("drawbar_work", info) - energy) / (w * s0) - deficit / w, abs=1e-6)
+        spent += energy
+        e, h = e1, h1
+    assert spent > 0.0
+    env.close()

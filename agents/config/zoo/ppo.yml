@@ -81,6 +81,8 @@ SlopeTractionEstimation-v0:
   <<: *experiment
 SlopeTractionAnticipationNoMap-v0:
   <<: *experiment
+SlopeTractionEnergy-v0:
+  <<: *experiment
 # generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
 SlopeTractionHeldOutSoil-v0:
   <<: *random_soil
