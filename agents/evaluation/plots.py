@@ -277,3 +277,94 @@ def _steps_label(steps: int) -> str:
     if steps >= 1_000_000:
         return f"{steps / 1e6:g}M"
     return f"{steps / 1e3:g}k" if steps >= 1_000 else str(steps)
+
+
+#: The profile's baselines, drawn as markers beside the learners' bars: name -> (marker, colour).
+_PROFILE_MARKERS = {"greedy_oracle": ("D", "black"), "fitted_rule": ("X", "0.45")}
+
+
+def plot_capability_profile(profile: dict[str, Any], path: Path) -> Path:
+    """The capability profile (bsuite's report, as grouped bars): per experiment of
+    ``slope_env.EXPERIMENTS`` (and an experiment's control), one bar per algorithm, its IQM
+    gain over the paper's rule over runs × suite blocks with its 95 % stratified-bootstrap
+    CI; the greedy oracle and the fitted rule as markers with their CIs over the suite's
+    episodes; the hindsight bound (1) and the paper's rule (0) as lines. The axis stops at
+    a gain of −1: a bar or marker below it is cut there and labelled with its value."""
+    import seaborn as sns
+
+    experiments = profile["experiments"]
+    algos = profile["algorithms"]
+    bases = [b for b in _PROFILE_MARKERS if any(b in e["baselines"] for e in experiments)]
+    colors = dict(zip(algos, sns.color_palette("colorblind", n_colors=max(len(algos), 1)),
+                      strict=False))
+    slots = max(len(algos) + len(bases), 1)
+    width = 0.8 / slots
+    # a group wide enough for its bars and for its two-line tick label (the env id)
+    group_inches = max(2.2, 0.3 * slots)
+    fig, ax = plt.subplots(figsize=(2.8 + group_inches * len(experiments), 4.6),
+                           constrained_layout=True)
+    values = [g["iqm"] for e in experiments for g in e["learners"].values()]
+    values += [g["gain"] for e in experiments for g in e["baselines"].values()
+               if g["gain"] is not None]
+    bottom = max(-1.0, min([0.0, *values]) - 0.1)
+    labelled: set[str] = set()
+
+    def label(name: str) -> str | None:
+        if name in labelled:
+            return None
+        labelled.add(name)
+        return name if name in algos else f"{name} (no training)"
+
+    def cut(pos: float, value: float, above: float = 3) -> None:
+        ax.annotate(f"{value:.2f}", (pos, bottom), xytext=(0, above),
+                    textcoords="offset points", ha="center", va="bottom", fontsize=7,
+                    rotation=90)
+
+    def errors(value: float, ci: list[float] | None):
+        return None if not ci else [[max(0.0, value - ci[0])], [max(0.0, ci[1] - value)]]
+
+    no_ci = False
+    for x, e in enumerate(experiments):
+        for k, algo in enumerate(algos):
+            g = e["learners"].get(algo)
+            if g is None:
+                continue
+            pos = x - 0.4 + width * (k + 0.5)
+            no_ci |= g["iqm_ci95"] is None
+            below = g["iqm"] < bottom
+            ax.bar(pos, max(g["iqm"], bottom) if below else g["iqm"], width * 0.9,
+                   color=colors[algo], label=label(algo),
+                   yerr=None if below else errors(g["iqm"], g["iqm_ci95"]), capsize=3)
+            if below:
+                cut(pos, g["iqm"])
+        for k, name in enumerate(bases):
+            g = e["baselines"].get(name)
+            if g is None or g["gain"] is None:
+                continue
+            pos = x - 0.4 + width * (len(algos) + k + 0.5)
+            marker, color = _PROFILE_MARKERS[name]
+            below = g["gain"] < bottom
+            ax.errorbar(pos, bottom if below else g["gain"], fmt=marker, color=color,
+                        yerr=None if below else errors(g["gain"], g["ci95"]),
+                        markersize=7, capsize=3, label=label(name))
+            if below:
+                cut(pos, g["gain"], above=7)  # above the marker
+    ax.axhline(1.0, color="k", linestyle="--", linewidth=1, label="hindsight bound (1)")
+    ax.axhline(0.0, color="0.5", linewidth=1, label="paper's rule (0)")
+    ax.set_xticks(range(len(experiments)),
+                  [f"{e['label']}\n{e['task']}" for e in experiments], fontsize=8)
+    ax.set_xlim(-0.5, len(experiments) - 0.5)
+    ax.set_ylim(bottom, 1.12)
+    ax.set_ylabel("gain over the paper's rule\n(paper's rule 0, hindsight bound 1)")
+    title = "Capability profile: IQM over runs × suite blocks, 95 % CIs"
+    if no_ci:
+        title += f" ({_NO_INTERVAL_NOTE})"
+    left_out = {**(profile.get("missing") or {}), **(profile.get("unscored") or {})}
+    if left_out:
+        title += "\nnot in the profile: " + ", ".join(left_out)
+    ax.set_title(title, fontsize=10)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -1,9 +1,10 @@
 """The leaderboard: the ledger of a benchmark sweep gathered into per-task rows (normalised
 score, gain over the paper's rule, steady-state regret, cost, steps and wall time, each
 with its 95 % CI), rliable's aggregates, performance profiles and probabilities of
-improvement, and each learner's gain at equal env-step budgets with rliable's
-sample-efficiency curves (:func:`gather`), written as ``results.json``, ``leaderboard.md``
-and the rliable figures (:func:`write_results`)."""
+improvement, each learner's gain at equal env-step budgets with rliable's
+sample-efficiency curves, and the capability profile: each algorithm's gain on each
+experiment of ``slope_env.EXPERIMENTS`` (:func:`gather`), written as ``results.json``,
+``leaderboard.md`` and the figures (:func:`write_results`)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import numpy as np
 from agents.environments import register_envs
 from agents.evaluation.plots import (
     plot_aggregates,
+    plot_capability_profile,
     plot_performance_profiles,
     plot_poi,
     plot_sample_efficiency,
@@ -159,6 +161,14 @@ def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str
         row.update(cost_limit=cost_limit, feasible_runs=int(sum(ok)), feasible=all(ok),
                    feasible_episodes=float(np.mean([w.mean() for w in within])))
         per_run["feasible"] = ok
+    if refs is not None and "upper" in refs["top"]:
+        # an episode (within the cost limit) above the bound's upper value: no controller
+        # can do that, however few its runs
+        upper = _arr(refs["top"], "upper")
+        row["episodes_above_bound"] = int(sum(
+            np.sum((_arr(r, "returns") > upper + 1e-9)
+                   & (True if cost_limit is None else _arr(r, "costs") <= cost_limit + 1e-9))
+            for r in runs))
     if extras and "timesteps" in extras[0]:
         put("timesteps", [float(e["timesteps"]) for e in extras], [extras[0]["timesteps"]] * 2)
         put("train_wall_time_s", [float(e["train_wall_time_s"]) for e in extras],
@@ -261,6 +271,73 @@ def equal_budgets(matrix: Matrix, task: str, records: dict[str, dict[str, Any]],
             "rows": rows, "baselines": baselines, "incomplete": incomplete}
 
 
+#: An experiment's control: the same task with the capability's help taken away (what the
+#: help is worth to a learner is the difference of the two): capability -> (label, id).
+EXPERIMENT_CONTROLS = {
+    "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v0"),
+}
+#: The baselines the capability profile shows beside the learners.
+PROFILE_BASELINES = ("greedy_oracle", "fitted_rule")
+
+
+def capability_profile(matrix: Matrix, tasks: dict[str, list[dict[str, Any]]],
+                       normalised_tasks: list[str], above_bound: dict[str, list[str]],
+                       seed: int = 0, n_resamples: int = 2_000) -> dict[str, Any]:
+    """Each algorithm's gain over the paper's rule (paper's rule 0, the hindsight bound 1) on
+    each experiment of ``slope_env.EXPERIMENTS`` in the matrix, and on an experiment's
+    control (:data:`EXPERIMENT_CONTROLS`) where the matrix has it.
+
+    A learner's entry: rliable's IQM over its runs × the suite's blocks, each block scored
+    from its own totals (the rows' ``block_gains``, as the aggregates and the equal-budget
+    tables take them), with its 95 % stratified-bootstrap CI (None below
+    ``MIN_RUNS_FOR_CI`` runs), and the mean over runs of the suite-total gain with its CI
+    (the task table's cell). A baseline's (:data:`PROFILE_BASELINES`, one deterministic
+    run): its suite-total gain with its CI over the suite's episodes. The experiments the
+    matrix lacks are listed in ``missing``, those it has without a baselines record yet
+    (nothing to score against) in ``unscored``; an experiment where an agent passed the
+    bound names it in ``above_bound``."""
+    from slope_env import EXPERIMENTS
+
+    groups = []
+    for capability, env_id in EXPERIMENTS.items():
+        groups.append({"capability": capability, "label": capability, "task": env_id,
+                       "control_of": None})
+        if capability in EXPERIMENT_CONTROLS:
+            label, control = EXPERIMENT_CONTROLS[capability]
+            groups.append({"capability": capability, "label": label, "task": control,
+                           "control_of": capability})
+    missing = {g["capability"]: g["task"] for g in groups
+               if g["control_of"] is None and g["task"] not in matrix.tasks}
+    unscored = {g["label"]: g["task"] for g in groups
+                if g["task"] in matrix.tasks and g["task"] not in normalised_tasks}
+    experiments = []
+    for group in groups:
+        if group["task"] not in normalised_tasks:
+            continue
+        rows = {r["agent"]: r for r in tasks[group["task"]]}
+        learners: dict[str, dict[str, Any]] = {}
+        for algo in matrix.algorithms:
+            row = rows.get(algo)
+            if row is None or not row.get("block_gains"):
+                continue
+            agg = aggregate_metrics(np.asarray(row["block_gains"], dtype=np.float64),
+                                    n_resamples=n_resamples, seed=seed)
+            learners[algo] = {"iqm": agg["iqm"], "iqm_ci95": agg["iqm_ci95"],
+                              "mean": row["gain_over_paper_rule"],
+                              "mean_ci95": row["gain_over_paper_rule_ci95"],
+                              "n_runs": row["n_runs"], "n_blocks": agg["n_tasks"],
+                              "feasible": row.get("feasible", True)}
+        baselines = {name: {"gain": rows[name]["gain_over_paper_rule"],
+                            "ci95": rows[name]["gain_over_paper_rule_ci95"]}
+                     for name in PROFILE_BASELINES if name in rows}
+        experiments.append({**group, "learners": learners, "baselines": baselines,
+                            "above_bound": above_bound.get(group["task"], [])})
+    algorithms = [a for a in matrix.algorithms
+                  if any(a in e["learners"] for e in experiments)]
+    return {"experiments": experiments, "algorithms": algorithms, "missing": missing,
+            "unscored": unscored}
+
+
 def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
            replay: bool = True, trust_ledger: bool = False) -> dict[str, Any]:
     """Leaderboard rows per task, rliable aggregates, profiles and probabilities of
@@ -298,8 +375,9 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
                                  refs, matrix.n_blocks, seed, limit))
         tasks[task] = rows
 
-    # The top of a score is the hindsight bound: a feasible agent above it beyond its CI is a
-    # finding (a broken bound or a broken env), listed and kept out of the aggregates. On a
+    # The top of a score is the hindsight bound: a feasible agent above it beyond its CI, or
+    # with an episode above the bound's upper value, is a finding (a broken bound or a
+    # broken env), listed and kept out of the aggregates. On a
     # constrained task a row over the cost limit is infeasible: it buys T_D by breaking the
     # constraint, so scoring above the bound (over feasible controllers) is expected of it.
     # Constrained tasks are ranked on their own table and kept out of the cross-task
@@ -307,7 +385,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
     beaten: dict[str, list[str]] = {}
     for task in normalised_tasks:
         above = [r["agent"] for r in tasks[task] if r.get("feasible", True)
-                 and r.get("normalized_score_ci95") and r["normalized_score_ci95"][0] > 1 + 1e-9]
+                 and ((r.get("normalized_score_ci95") and r["normalized_score_ci95"][0] > 1 + 1e-9)
+                      or r.get("episodes_above_bound", 0) > 0)]
         if above:
             beaten[task] = above
     constrained = [t for t in matrix.tasks if limits[t] is not None]
@@ -354,6 +433,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
                                              seed=seed)
         profiles = {"tau": taus, "profiles": prof, "cis": prof_ci}
     missing = [t["key"] for t in matrix.trials() if t["key"] not in records]
+    profile = capability_profile(matrix, tasks, normalised_tasks, beaten, seed, n_resamples)
     return {"matrix": matrix.to_dict(), "smoke_test": matrix.quick,
             "provenance": provenance(), "tasks": tasks, "normalised_tasks": normalised_tasks,
             "above_bound": beaten, "aggregated_tasks": aggregated_tasks,
@@ -361,7 +441,7 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
             "infeasible": infeasible,
             "aggregates": aggregates, "probability_of_improvement": pairs,
             "performance_profiles": profiles, "equal_budgets": budget_tables,
-            "missing_trials": missing,
+            "capability_profile": profile, "missing_trials": missing,
             "rejected_trials": rejected, "unchecked_trials": unchecked,
             "score_matrices": {"normalized_score": score_dict, "gain_over_paper_rule": gain_dict}}
 
@@ -373,17 +453,23 @@ def _ci(row: dict[str, Any], key: str, digits: int) -> str:
         return "–"
     ci = row.get(key + "_ci95")
     text = f"{v:.{digits}f}"
-    if ci and ci[1] > ci[0]:
+    if _has_width(ci, digits):
         text += f" {format_ci(ci, digits)}"
     elif ci is None and row.get("ci_over") == NO_CI:
         text += f" {NO_CI}"
     return text
 
 
+def _has_width(ci: list[float] | None, digits: int) -> bool:
+    """Whether an interval's ends differ as printed (one value on every episode gives ends
+    a rounding error apart: no interval to show)."""
+    return bool(ci) and f"{ci[0]:.{digits}f}" != f"{ci[1]:.{digits}f}"
+
+
 def _fmt_interval(value: float, ci: list[float] | None, digits: int = 3) -> str:
     text = f"{value:.{digits}f}"
-    if ci and ci[1] > ci[0]:
-        text += f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+    if _has_width(ci, digits):
+        text += f" {format_ci(ci, digits)}"
     return text
 
 
@@ -435,6 +521,62 @@ def _equal_budget_lines(results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _capability_lines(results: dict[str, Any]) -> list[str]:
+    """The capability profile's table: a row per experiment, a column per algorithm and
+    per profile baseline."""
+    profile = results.get("capability_profile") or {}
+    experiments = profile.get("experiments") or []
+    missing = profile.get("missing") or {}
+    unscored = profile.get("unscored") or {}
+    if not experiments and not missing and not unscored:
+        return []
+    lines = ["## Capability profile", ""]
+    if experiments:
+        algos = profile["algorithms"]
+        base = [b for b in PROFILE_BASELINES if any(b in e["baselines"] for e in experiments)]
+        lines += [
+            "Each algorithm's gain over the paper's rule (paper's rule 0, the hindsight bound 1) "
+            "on each experiment of `slope_env.EXPERIMENTS` (docs/experiments.md), each "
+            "isolating one capability. Learner cell: rliable's IQM over runs × suite blocks "
+            f"with its 95 % stratified-bootstrap CI ({NO_CI}: fewer than {MIN_RUNS_FOR_CI} "
+            "runs); then the mean over runs of the suite-total gain. Baselines: their "
+            "suite-total gain, CI over the suite's episodes. Figure: "
+            "`capability_profile.png`.", "",
+            "| capability | task | " + " | ".join(f"**{a}**" for a in algos)
+            + "".join(f" | {b}" for b in base) + " |",
+            "|---|---|" + "---:|" * (len(algos) + len(base))]
+        for e in experiments:
+            cells = []
+            for a in algos:
+                g = e["learners"].get(a)
+                if g is None:
+                    cells.append("–")
+                    continue
+                iqm = _fmt_interval(g["iqm"], g["iqm_ci95"])
+                if g["iqm_ci95"] is None:
+                    iqm += f" {NO_CI}"
+                cells.append(f"{iqm}; mean {g['mean']:.3f} ({g['n_runs']} runs)"
+                             + ("" if g["feasible"] else " (infeasible)"))
+            for b in base:
+                g = e["baselines"].get(b)
+                cells.append("–" if g is None or g["gain"] is None
+                             else _fmt_interval(g["gain"], g["ci95"]))
+            lines.append(f"| {e['label']} | `{e['task']}` | " + " | ".join(cells) + " |")
+        flagged = [e for e in experiments if e["above_bound"]]
+        for e in flagged:
+            lines += ["", f"**{e['task']}: above the hindsight bound** "
+                      f"({', '.join(e['above_bound'])}): a finding, see its table."]
+        lines.append("")
+    if missing:
+        lines += ["Experiments not in this matrix (left out of the profile): "
+                  + ", ".join(f"{c} (`{t}`)" for c, t in missing.items()) + ".", ""]
+    if unscored:
+        lines += ["Experiments without a finished baselines trial (nothing to score "
+                  "against yet): " + ", ".join(f"{c} (`{t}`)" for c, t in unscored.items())
+                  + ".", ""]
+    return lines
+
+
 def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) -> str:
     m = results["matrix"]
     quick = " (--quick)" if m["quick"] else ""
@@ -472,7 +614,8 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
                       + (f" Infeasible here: {', '.join(bad)}." if bad else ""), ""]
         if task in results.get("above_bound", {}):
             lines += [f"**Above the hindsight bound on this task** (normalised score above 1 "
-                      f"beyond its CI: {', '.join(results['above_bound'][task])}): no "
+                      "beyond its CI, or an episode above the bound's upper value: "
+                      f"{', '.join(results['above_bound'][task])}): no "
                       "controller can do that, so the bound or the env is wrong here -- a "
                       "finding to chase. Left out of the aggregates.", ""]
         feas_head, feas_rule = (" feasible runs |", "---:|") if limit is not None else ("", "")
@@ -510,7 +653,8 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
         for name, a in agg.items():
             def fmt(d, k, digits=4):
                 ci = d[f"{k}_ci95"]
-                return f"{d[k]:.{digits}f}" + ("" if ci is not None and ci[1] <= ci[0]
+                return f"{d[k]:.{digits}f}" + ("" if ci is not None
+                                               and not _has_width(ci, digits)
                                                else f" {format_ci(ci, digits)}")
             lines.append(f"| {name} | {a['n_runs']} | {fmt(a, 'iqm')} | {fmt(a, 'mean')} | "
                          f"{fmt(a, 'median')} | {fmt(a, 'optimality_gap')} | "
@@ -525,6 +669,7 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
             lines.append(f"- P({x} > {y}) = {p['probability']:.3f} "
                          f"{format_ci(p['ci95'], 3)}")
         lines.append("")
+    lines += _capability_lines(results)
     lines += _equal_budget_lines(results)
     rejected = results.get("rejected_trials", {})
     missing = [k for k in results["missing_trials"] if k not in rejected]
@@ -554,8 +699,8 @@ def leaderboard_markdown(results: dict[str, Any], sweeps: list[dict[str, Any]]) 
 
 def write_results(matrix: Matrix, out: Path, seed: int = 0, trust_ledger: bool = False
                   ) -> list[Path]:
-    """Gather the ledger into ``results.json``, ``leaderboard.md`` and the rliable figures
-    (``trust_ledger``: see :func:`gather`)."""
+    """Gather the ledger into ``results.json``, ``leaderboard.md``, the rliable figures and
+    the capability profile (``trust_ledger``: see :func:`gather`)."""
     out = Path(out)
     results = gather(matrix, out, seed=seed, trust_ledger=trust_ledger)
     figures: list[Path] = []
@@ -566,6 +711,9 @@ def write_results(matrix: Matrix, out: Path, seed: int = 0, trust_ledger: bool =
     if results["probability_of_improvement"]:
         figures.append(plot_poi(results["probability_of_improvement"],
                                 out / "probability_of_improvement.png"))
+    if results["capability_profile"]["experiments"]:
+        figures.append(plot_capability_profile(results["capability_profile"],
+                                               out / "capability_profile.png"))
     if results["equal_budgets"]:
         figures.append(plot_sample_efficiency(results["equal_budgets"],
                                               out / "sample_efficiency.png"))
