@@ -1,4 +1,6 @@
-"""Figures: learning curve, policy map against the optimum, one episode's trace.
+"""Figures: learning curve, policy map against the optimum, one episode's trace; the
+leaderboard's rliable figures (aggregates, performance profiles, probability of
+improvement, sample-efficiency curves) and its capability profile.
 
 Units in figures: slope in degrees, T_D in kN and % of the vehicle weight W, H in cm.
 """
@@ -301,7 +303,8 @@ def plot_capability_profile(profile: dict[str, Any], path: Path) -> Path:
     width = 0.8 / slots
     # a group wide enough for its bars and for its two-line tick label (the env id)
     group_inches = max(2.2, 0.3 * slots)
-    fig, ax = plt.subplots(figsize=(2.8 + group_inches * len(experiments), 4.6),
+    # at least as wide as the title and the legend need with one experiment
+    fig, ax = plt.subplots(figsize=(max(7.5, 2.8 + group_inches * len(experiments)), 4.6),
                            constrained_layout=True)
     values = [g["iqm"] for e in experiments for g in e["learners"].values()]
     values += [g["gain"] for e in experiments for g in e["baselines"].values()
@@ -358,7 +361,7 @@ def plot_capability_profile(profile: dict[str, Any], path: Path) -> Path:
     ax.set_ylabel("gain over the paper's rule\n(paper's rule 0, hindsight bound 1)")
     title = "Capability profile: IQM over runs × suite blocks, 95 % CIs"
     if no_ci:
-        title += f" ({_NO_INTERVAL_NOTE})"
+        title += f"\n({_NO_INTERVAL_NOTE})"
     left_out = {**(profile.get("missing") or {}), **(profile.get("unscored") or {})}
     if left_out:
         title += "\nnot in the profile: " + ", ".join(left_out)
