@@ -1,16 +1,19 @@
 """The benchmark matrix: algorithms × registered tasks × seeds, as Ray Tune trials.
 
-    python benchmark.py --quick                     # ≤ 3 min: PPO, every task, 2 seeds
-    python benchmark.py                             # PPO, A2C, SAC, TD3 × every task × 5 seeds
-                                                    # (+ PPO-Lagrangian on the constrained one)
+    python benchmark.py --quick                     # ≤ 3 min: PPO, SlopeTraction-v0 and one
+                                                    # experiment, 2 seeds
+    python benchmark.py                             # PPO, A2C, SAC, TD3 × the default tasks and
+                                                    # every experiment × 3 seeds (+ PPO-Lagrangian
+                                                    # on the constrained task): ≤ 1 h on 2 CPUs
     python benchmark.py --address ray://head:10001  # on a running Ray cluster
     python benchmark.py --quick                     # after a kill: only unfinished trials run
 
 One trial = train (agents.training.trainer.train) then score on the benchmark suite; one more
 per task runs the baselines. Finished trials are kept in <output>/trials/ and never rerun. Writes
 <output>/results.json, leaderboard.md, aggregates.png, performance_profiles.png,
-probability_of_improvement.png and sample_efficiency.png (every learner's gain at the equal
-env-step budgets 1e4 … 1e6, scored on the suite during training). Logic: agents/sweep/.
+probability_of_improvement.png, capability_profile.png (each algorithm's gain on each
+experiment of slope_env.EXPERIMENTS) and sample_efficiency.png (every learner's gain at the
+equal env-step budgets 1e4 … 1e6, scored on the suite during training). Logic: agents/sweep/.
 """
 
 from __future__ import annotations
@@ -26,21 +29,30 @@ from agents.runs.files import ModelLoadError, check_output_folder
 from agents.runs.lock import RunLockedError
 from agents.sweep.leaderboard import write_results
 from agents.sweep.ledger import check_sweep_folder, sweep_lock
-from agents.sweep.matrix import DEFAULT_ALGORITHMS, Matrix, matrix_algorithms
+from agents.sweep.matrix import (
+    DEFAULT_ALGORITHMS,
+    DEFAULT_SEEDS,
+    QUICK_TASKS,
+    Matrix,
+    default_tasks,
+    matrix_algorithms,
+)
 from agents.sweep.ray_tune import check_address, run_sweep
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--quick", action="store_true",
-                   help="the quick matrix: 2 seeds, each algorithm's quick budget, 20 episodes")
+                   help="the quick matrix: 2 seeds, each algorithm's quick budget, 20 episodes,\n"
+                        "tasks " + " ".join(QUICK_TASKS))
     p.add_argument("--algos", nargs="+", default=None, choices=sorted(matrix_algorithms()),
                    help="algorithms (default: " + " ".join(DEFAULT_ALGORITHMS) + ", those that\n"
                         "run on one of the tasks; --quick: ppo)")
     p.add_argument("--tasks", nargs="+", default=None,
-                   help="env ids (default: every id slope_env registers)")
+                   help="env ids (default: " + " ".join(default_tasks()) + ")")
     p.add_argument("--seeds", type=int, nargs="+", default=None,
-                   help="training seeds (default 0..4; --quick 0 1)")
+                   help="training seeds (default " + " ".join(map(str, DEFAULT_SEEDS))
+                        + "; --quick 0 1)")
     p.add_argument("--timesteps", type=int, default=None,
                    help="env steps per trial for every algorithm (default: each one's budget)")
     p.add_argument("--episodes", type=int, default=None,

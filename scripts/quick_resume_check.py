@@ -1,7 +1,7 @@
-"""``benchmark.py --quick`` run straight through, and SIGKILLed while its random-soil PPO
-trial trains (once that trial has a checkpoint past step 0) and run again: do the two
-leaderboards agree? Prints each sweep's random-soil rows and whether every task's rows and
-the aggregates are equal (wall times aside). Takes two --quick sweeps' time.
+"""``benchmark.py --quick`` run straight through, and SIGKILLed while a PPO trial of its
+random-soil experiment trains (once that trial has a checkpoint past step 0) and run again:
+do the two leaderboards agree? Prints each sweep's random-soil rows and whether every
+task's rows and the aggregates are equal (wall times aside). Takes two --quick sweeps' time.
 
     python scripts/quick_resume_check.py [OUTPUT]      # default /tmp/quick_resume_check
 """
@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TASK = "SlopeTractionRandomSoil-v0"
+TASK = "SlopeTractionHeldOutSoil-v0"  # the --quick matrix's random-soil task
 FIELDS = ("normalized_score", "normalized_score_ci95", "gain_over_paper_rule", "mean_return",
           "steady_state_regret_N", "mean_cost")
 

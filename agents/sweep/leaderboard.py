@@ -43,7 +43,7 @@ from agents.sweep.ledger import (
     read_sweeps,
     write_json,
 )
-from agents.sweep.matrix import BASELINE_NAMES, Matrix
+from agents.sweep.matrix import BASELINE_NAMES, EXPERIMENT_CONTROLS, Matrix
 from slope_env.atomic import atomic_write_text
 
 
@@ -271,11 +271,6 @@ def equal_budgets(matrix: Matrix, task: str, records: dict[str, dict[str, Any]],
             "rows": rows, "baselines": baselines, "incomplete": incomplete}
 
 
-#: An experiment's control: the same task with the capability's help taken away (what the
-#: help is worth to a learner is the difference of the two): capability -> (label, id).
-EXPERIMENT_CONTROLS = {
-    "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v0"),
-}
 #: The baselines the capability profile shows beside the learners.
 PROFILE_BASELINES = ("greedy_oracle", "fitted_rule")
 

@@ -1,4 +1,5 @@
-"""The benchmark matrix: algorithms × registered tasks × seeds (:class:`Matrix`).
+"""The benchmark matrix: algorithms × registered tasks × seeds (:class:`Matrix`); by
+default the default task, the constrained one and every experiment (:func:`default_tasks`).
 
 The algorithms it can name are the registry's entries with a budget
 (:func:`matrix_algorithms`, :class:`agents.config.algorithms.Budget`); each runs on the
@@ -17,6 +18,7 @@ import gymnasium as gym
 from agents.config.algorithms import ALGORITHMS
 from agents.environments import MAX_TRAINING_SEED, is_slope_env, register_envs
 from agents.training.callbacks import check_budgets
+from slope_env import EXPERIMENTS
 
 BASELINE_NAMES = ("greedy_oracle", "paper_rule", "fitted_rule", "untuned", "random")
 #: The env-step budgets at which every learner of the default matrix is scored on the suite
@@ -34,8 +36,16 @@ def matrix_algorithms() -> list[str]:
 #: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): four
 #: general-purpose learners on every task, and PPO-Lagrangian on the constrained one.
 DEFAULT_ALGORITHMS = ("ppo", "a2c", "sac", "td3", "ppo_lagrangian")
+#: The default matrix's training seeds: the fewest an interval over runs is computed from
+#: (agents.evaluation.statistics.MIN_RUNS_FOR_CI), so that the matrix fits an hour on this
+#: 2-CPU machine (docs/benchmark.md, benchmarks/bench_matrix.py).
+DEFAULT_SEEDS = (0, 1, 2)
 #: ``--quick``'s: one learner, enough to exercise every stage in ≤ 3 minutes.
 QUICK_ALGORITHMS = ("ppo",)
+#: ``--quick``'s tasks: the default task and one experiment of ``slope_env.EXPERIMENTS``
+#: (generalisation: its suite's bound is the quickest of the experiments'), so that every
+#: stage, the capability profile included, runs on two tasks.
+QUICK_TASKS = ("SlopeTraction-v0", EXPERIMENTS["generalisation"])
 
 
 def registered_tasks() -> list[str]:
@@ -45,15 +55,32 @@ def registered_tasks() -> list[str]:
                   if str(spec.entry_point).startswith("slope_env"))
 
 
-def current_tasks() -> list[str]:
-    """The newest version of each task ``slope_env`` registers (the default matrix's):
-    ``SlopeTractionWide-v1`` rather than ``-v0``."""
-    newest: dict[str, tuple[int, str]] = {}
-    for env_id in registered_tasks():
-        name, _, version = env_id.rpartition("-v")
-        if int(version) >= newest.get(name, (-1, ""))[0]:
-            newest[name] = (int(version), env_id)
-    return sorted(v[1] for v in newest.values())
+#: An experiment's control: the same task with the capability's help taken away (what the
+#: help is worth to a learner is the difference of the two): capability -> (label, id).
+EXPERIMENT_CONTROLS = {
+    "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v0"),
+}
+#: The default matrix's tasks besides the experiments: the default task, and the newest
+#: constrained one (PPO-Lagrangian's). The other registered ids run with ``--tasks``.
+DEFAULT_TASKS = ("SlopeTraction-v0", "SlopeTractionStable-v1")
+
+
+def experiment_tasks() -> list[str]:
+    """Each experiment of ``slope_env.EXPERIMENTS``, followed by its control
+    (:data:`EXPERIMENT_CONTROLS`) where it has one."""
+    out = []
+    for capability, env_id in EXPERIMENTS.items():
+        out.append(env_id)
+        if capability in EXPERIMENT_CONTROLS:
+            out.append(EXPERIMENT_CONTROLS[capability][1])
+    return out
+
+
+def default_tasks() -> list[str]:
+    """The default matrix's tasks (``benchmark.py`` with no ``--tasks``):
+    :data:`DEFAULT_TASKS`, then :func:`experiment_tasks` (so a new experiment joins it;
+    docs/benchmark.md has the matrix's measured cost)."""
+    return [*DEFAULT_TASKS, *(t for t in experiment_tasks() if t not in DEFAULT_TASKS)]
 
 
 def is_slope_task(env_id: str) -> bool:
@@ -113,7 +140,8 @@ class Matrix:
     def build(cls, algorithms: list[str] | None = None, tasks: list[str] | None = None,
               seeds: list[int] | None = None, timesteps: int | None = None,
               n_episodes: int | None = None, quick: bool = False) -> Matrix:
-        """The default matrix (or the quick one), with any of its parts replaced.
+        """The default matrix (or the quick one: :data:`QUICK_TASKS`), with any of its
+        parts replaced.
 
         Without ``algorithms``, the default ones that run on at least one of the tasks
         (``tasks=["SlopeTraction-v0"]`` leaves PPO-Lagrangian out: it has no task there).
@@ -129,7 +157,7 @@ class Matrix:
                 raise ValueError(f"--seeds {' '.join(map(str, bad))}: seeds must be >= 0 and "
                                  f"< {MAX_TRAINING_SEED} (training seeds stay apart from the "
                                  "evaluation seeds)")
-        tasks = list(tasks or current_tasks())
+        tasks = list(tasks or (QUICK_TASKS if quick else default_tasks()))
         if algorithms is None:
             default = QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS
             algorithms = [a for a in default if any(ALGORITHMS[a].runs_on(t) for t in tasks)]
@@ -147,7 +175,7 @@ class Matrix:
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True,
                        budgets=list(QUICK_BUDGET_STEPS))
-        return cls(algorithms, tasks, list(seeds or range(5)),
+        return cls(algorithms, tasks, list(seeds or DEFAULT_SEEDS),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
                    checkpoint_freq=100_000)
 

@@ -20,8 +20,9 @@ from agents.environments import MAX_TRAINING_SEED, SUITE_SEED_BASE, check_traini
 from agents.evaluation.suite import suite_seeds
 from agents.sweep.leaderboard import gather
 from agents.sweep.ledger import check_matrix, ledger_path, pending_trials, read_ledger
-from agents.sweep.matrix import Matrix, current_tasks
+from agents.sweep.matrix import EXPERIMENT_CONTROLS, Matrix, default_tasks, experiment_tasks
 from agents.sweep.trials import run_trial, train_config
+from slope_env import EXPERIMENTS
 
 ROOT = Path(__file__).resolve().parents[2]
 TASK = "SlopeTraction-v0"
@@ -45,11 +46,16 @@ def test_matrix_rejects_bad_input():
         _tiny(tasks=[])
 
 
-def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_seeds():
+def test_the_default_matrix_is_four_learners_on_the_default_tasks_and_every_experiment():
     m = Matrix.build()
     assert m.algorithms == ["ppo", "a2c", "sac", "td3", "ppo_lagrangian"]
-    assert m.seeds == [0, 1, 2, 3, 4]
-    assert m.tasks == current_tasks() and TASK in m.tasks
+    assert m.seeds == [0, 1, 2]  # the fewest with an interval over runs
+    assert m.tasks == default_tasks() and m.tasks[:2] == [TASK, "SlopeTractionStable-v1"]
+    # every experiment, each followed by its control
+    assert set(EXPERIMENTS.values()) <= set(m.tasks)
+    assert m.tasks[2:] == experiment_tasks()
+    anticipation = m.tasks.index(EXPERIMENTS["anticipation"])
+    assert m.tasks[anticipation + 1] == EXPERIMENT_CONTROLS["anticipation"][1]
     assert m.timesteps == {a: ALGORITHMS[a].budget.timesteps for a in m.algorithms}
     trials = m.trials()
     everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
@@ -63,6 +69,8 @@ def test_the_default_matrix_is_four_learners_on_every_registered_task_with_five_
     assert len({t["key"] for t in trials}) == len(trials)
     quick = Matrix.build(quick=True)
     assert quick.algorithms == ["ppo"] and quick.seeds == [0, 1]
+    # a fixed short list: the default task and one experiment
+    assert quick.tasks == [TASK, EXPERIMENTS["generalisation"]]
     with pytest.raises(ValueError, match="run on none of the tasks"):
         Matrix.build(["ppo_lagrangian"], tasks=[TASK])
 
@@ -210,7 +218,7 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
     assert TASK in results["aggregated_tasks"]  # the default task's oracle is never beaten
     assert (set(results["aggregated_tasks"]) | set(results["above_bound"])
             | set(results["constrained_tasks"])) == set(matrix.tasks)
-    assert results["constrained_tasks"] == {"SlopeTractionStable-v1": 2.0}
+    assert results["constrained_tasks"] == {}
     assert agg["ppo"]["n_tasks"] == len(results["aggregated_tasks"]) * matrix.n_blocks
     pairs = set(results["probability_of_improvement"])
     assert {"ppo,paper_rule", "greedy_oracle,ppo"} <= pairs
@@ -231,9 +239,15 @@ def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep)
         assert all(b <= t < b + 16 for ts in ppo["timesteps"]  # 16 envs: chunks of 16
                    for t, b in zip(ts, ppo["budgets"], strict=True))
     assert "## Gain over the paper's rule at equal env-step budgets" in board
+    # the capability profile: the one experiment of the quick matrix, the others listed
+    profile = results["capability_profile"]
+    assert [e["task"] for e in profile["experiments"]] == [EXPERIMENTS["generalisation"]]
+    assert set(profile["experiments"][0]["learners"]) == {"ppo"}
+    assert set(profile["missing"]) == set(EXPERIMENTS) - {"generalisation"}
+    assert "## Capability profile" in board
     for name in ("aggregates_normalized_score.png", "aggregates_gain_over_paper_rule.png",
                  "performance_profiles.png", "probability_of_improvement.png",
-                 "sample_efficiency.png"):
+                 "sample_efficiency.png", "capability_profile.png"):
         assert (out / name).stat().st_size > 10_000, name
         assert f"]({name})" in board
 

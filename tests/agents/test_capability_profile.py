@@ -12,13 +12,12 @@ from scipy import stats
 
 import agents.sweep.leaderboard as leaderboard
 from agents.sweep.leaderboard import (
-    EXPERIMENT_CONTROLS,
     gather,
     leaderboard_markdown,
     write_results,
 )
 from agents.sweep.ledger import EPISODE_FIELDS, ledger_path, write_json
-from agents.sweep.matrix import BASELINE_NAMES, Matrix
+from agents.sweep.matrix import BASELINE_NAMES, EXPERIMENT_CONTROLS, Matrix
 from slope_env import EXPERIMENTS
 
 N_EPISODES, N_BLOCKS = 10, 5
