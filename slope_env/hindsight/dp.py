@@ -305,40 +305,45 @@ def _reach_clips(setup: Any, lattice: Lattice, start: np.ndarray):
     return out
 
 
+def _edge_pair(x: np.ndarray, axis: int, clip, t: int):
+    """The lower and upper node of every cell along ``axis`` (1 or 2) of ``x`` (n, n_e,
+    n_H, channels), clipped to the part reachable by action t + 1 (``clip``: as
+    :func:`_reach_clips`, None: the whole axis), and whether that part is non-empty
+    ((n, cells) bool). Only the cells at the reachable box's edges are clipped: the cell
+    just below its low edge to that edge's line, the cell its high edge cuts to that line."""
+    n, size = x.shape[0], x.shape[axis]
+    before = (slice(None),) * (axis - 1)
+    lo, hi = x[(slice(None),) + before + (slice(0, size - 1),)], x[(slice(None),) + before
+                                                                      + (slice(1, size),)]
+    if clip is None:
+        return lo, hi, np.ones((n, size - 1), dtype=bool)
+    p, w, _ = clip
+    r_lo = np.maximum(p - (t + 1) * w, 0)
+    r_hi = np.minimum(p + (t + 1) * w, size - 1)
+    c = np.arange(size - 1)[None, :]
+    ok = (c + 1 >= r_lo[:, None]) & (c <= r_hi[:, None])
+    k = np.flatnonzero(r_lo >= 1)
+    if k.size:
+        lo = lo.copy()
+        lo[(k,) + before + (r_lo[k] - 1,)] = x[(k,) + before + (r_lo[k],)]
+    k = np.flatnonzero(r_hi <= size - 2)
+    if k.size:
+        hi = hi.copy()
+        hi[(k,) + before + (r_hi[k],)] = x[(k,) + before + (r_hi[k],)]
+    return lo, hi, ok
+
+
 def _reachable_corners(s: np.ndarray, clip, t: int):
     """The four corners of every cell's part that is reachable by action t + 1 from the
     start (a box growing one rate per action; its edges are lattice lines) and whether
-    that part is empty. ``s``: (n, n_e, n_H, 4) node values."""
-    n, ne, nh = s.shape[:3]
-    idx, ok = [], []
-    for j, size in ((0, ne), (1, nh)):
-        c = np.arange(size - 1)[None, :]
-        if clip[j] is None:
-            lo, hi = np.broadcast_to(c, (n, size - 1)), np.broadcast_to(c + 1, (n, size - 1))
-            ok.append(np.ones((n, size - 1), dtype=bool))
-        else:
-            p, w, _ = clip[j]
-            r_lo = np.maximum(p - (t + 1) * w, 0)[:, None]
-            r_hi = np.minimum(p + (t + 1) * w, size - 1)[:, None]
-            lo, hi = np.clip(c, r_lo, r_hi), np.clip(c + 1, r_lo, r_hi)
-            ok.append((c + 1 >= r_lo) & (c <= r_hi))
-        idx.append((lo, hi))
-    (elo, ehi), (hlo, hhi) = idx
-    inside = ok[0][:, :, None] & ok[1][:, None, :]
-    if all(c is None or np.all(i[0] == np.arange(len(i[0][0]))) and np.all(
-            i[1] == np.arange(1, len(i[1][0]) + 1)) for c, i in zip(clip, idx, strict=True)):
-        # everything reachable: plain slices
-        corners = [[s[:, :-1, :-1, c], s[:, 1:, :-1, c], s[:, :-1, 1:, c], s[:, 1:, 1:, c]]
-                   for c in range(s.shape[-1])]
-        return corners, inside
-    k = np.arange(n)[:, None, None]
-    corners = []
-    for c in range(s.shape[-1]):
-        x = s[..., c]
-        corners.append([x[k, elo[:, :, None], hlo[:, None, :]],
-                        x[k, ehi[:, :, None], hlo[:, None, :]],
-                        x[k, elo[:, :, None], hhi[:, None, :]],
-                        x[k, ehi[:, :, None], hhi[:, None, :]]])
+    that part is non-empty. ``s``: (n, n_e, n_H, channels) node values; returns one list
+    of the four corners (e low/H low, e high/H low, e low/H high, e high/H high) per
+    channel and the (n, n_e - 1, n_H - 1) mask."""
+    e_lo, e_hi, ok_e = _edge_pair(s, 1, clip[0], t)
+    ll, lh, ok_h = _edge_pair(e_lo, 2, clip[1], t)
+    hl, hh, _ = _edge_pair(e_hi, 2, clip[1], t)
+    inside = ok_e[:, :, None] & ok_h[:, None, :]
+    corners = [[ll[..., c], hl[..., c], lh[..., c], hh[..., c]] for c in range(s.shape[-1])]
     return corners, inside
 
 
