@@ -24,6 +24,7 @@ import numpy as np
 
 from .dp import (
     Episodes,
+    alive_cells,
     budget_of,
     lattice_slack,
     lower,
@@ -32,8 +33,9 @@ from .dp import (
     surfaces,
     track_constraint,
     upper,
+    upper_on_alive,
 )
-from .lattice import Lattice, make_lattice, node_lattice
+from .lattice import Lattice, make_lattice, node_lattice, subdivide
 from .trajectory import BoundError, Trajectory, make_episode_env, record_trajectories
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
@@ -128,6 +130,21 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
     return make_lattice(*args, cells=True) if cells else node_lattice(*args)
 
 
+#: Lattice steps per actuator rate the upper side's second search reaches on each axis:
+#: the cells a path above the replayed return can pass are split until a rate spans at
+#: least this many (docs/bound.md).
+UPPER_STEPS_PER_RATE = 8
+
+
+def upper_factors(setup: Any, cells: Lattice) -> tuple[int, int]:
+    """How many times the upper side's second search splits each axis of ``cells``
+    (:data:`UPPER_STEPS_PER_RATE`)."""
+    rates = (setup.eccentricity_rate, setup.hook_height_rate)
+    steps = (float(np.min(np.diff(cells.eccentricity))), float(np.min(np.diff(cells.hook_height))))
+    return tuple(max(1, math.ceil(UPPER_STEPS_PER_RATE * step / rate - 1e-9))
+                 for rate, step in zip(rates, steps, strict=True))
+
+
 #: Memory the search may hold for one chunk of episodes [bytes]: the chunk shrinks (to one
 #: episode at least) on a dense lattice.
 CHUNK_BYTES = 600 * 2**20
@@ -144,10 +161,16 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     same = (np.array_equal(cells.eccentricity, lattice.eccentricity)
             and np.array_equal(cells.hook_height, lattice.hook_height))
     budget = budget_of(setup)
+    factors = upper_factors(setup, cells)
+    fine = None if factors == (1, 1) else subdivide(
+        setup.grid, cells, factors, (setup.eccentricity_rate, setup.hook_height_rate),
+        lattice_slack(setup))
     steps = max((t.n_steps for t in trajectories), default=1)
+    n_cells = (cells.eccentricity.size - 1) * (cells.hook_height.size - 1)
     per_episode = 8 * steps * (lattice.eccentricity.size * lattice.hook_height.size
-                               * (6 + (budget or 0)) + (0 if same else 4 * cells.eccentricity.size
-                                                      * cells.hook_height.size))
+                               * (6 + (budget or 0)) + 2 * n_cells
+                               + (0 if same else 4 * cells.eccentricity.size
+                                  * cells.hook_height.size))
     chunk = max(1, min(chunk, CHUNK_BYTES // per_episode))
     out: list[EpisodeBound] = []
     for start in range(0, len(trajectories), chunk):
@@ -158,14 +181,15 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        start=np.array([t.start for t in part]))
         surf = surfaces(setup, lattice, eps)
         low = lower(setup, lattice, eps, surf)
-        up = upper(setup, lattice if same else cells, eps,
-                   surf if same else surfaces(setup, cells, eps))
+        surf_cells = surf if same else surfaces(setup, cells, eps)
+        up = upper(setup, cells, eps, surf_cells)
         # paths moved off the lattice: the better replay counts
         moved: list[list[np.ndarray | None]] = []
         if setup.front_load_fraction is not None and budget is not None:
             moved.append(list(track_constraint(setup, lattice, eps, surf, low.path)))
         if refines(setup):
             moved.append(refined_paths(setup, lattice, eps, surf, low.path))
+        best = []
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])
             if abs(ret - low.value[k]) > 1e-7 * max(1.0, abs(ret)):
@@ -183,11 +207,21 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
             if budget is not None and cost > budget + 1e-9:
                 raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
                                  f"over the episode limit {budget}")
-            if ret > up[k]:
+            best.append((ret, cost, actions))
+        value = up.value
+        if fine is not None:
+            # a path earning more than the replayed return passes only the cells where the
+            # coarse search allows that: search those on the finer lattice
+            rets = np.array([b[0] for b in best])
+            alive = alive_cells(setup, cells, eps, up, rets)
+            value = np.minimum(value, np.maximum(rets, upper_on_alive(
+                setup, cells, fine, factors, eps, surf_cells, up, alive)))
+        for k, (traj, (ret, cost, actions)) in enumerate(zip(part, best, strict=True)):
+            if ret > value[k]:
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "
-                                 f"upper value {up[k]!r}: the relaxation is not an upper bound")
-            out.append(EpisodeBound(traj.seed, ret, float(up[k]), cost, float(low.value[k]),
-                                    actions))
+                                 f"upper value {value[k]!r}: the relaxation is not an upper bound")
+            out.append(EpisodeBound(traj.seed, ret, float(value[k]), cost,
+                                    float(low.value[k]), actions))
     return out
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from slope_env.envs._core import outcome
 from slope_env.envs.table.grid import CH
 
-from .lattice import Lattice, node_values, reduce_table, rule_channels
+from .lattice import Lattice, node_values, reduce_table, rule_channels, subdivide_values
 from .moves import (
     cell_distance,
     move_coefficients,
@@ -318,8 +318,8 @@ def _edge_pair(x: np.ndarray, axis: int, clip, t: int):
     if clip is None:
         return lo, hi, np.ones((n, size - 1), dtype=bool)
     p, w, _ = clip
-    r_lo = np.maximum(p - (t + 1) * w, 0)
-    r_hi = np.minimum(p + (t + 1) * w, size - 1)
+    r_lo = np.clip(p - (t + 1) * w, 0, size - 1)
+    r_hi = np.clip(p + (t + 1) * w, 0, size - 1)
     c = np.arange(size - 1)[None, :]
     ok = (c + 1 >= r_lo[:, None]) & (c <= r_hi[:, None])
     k = np.flatnonzero(r_lo >= 1)
@@ -347,113 +347,247 @@ def _reachable_corners(s: np.ndarray, clip, t: int):
     return corners, inside
 
 
-def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> np.ndarray:
-    """The upper value of each episode (see the module docstring)."""
-    n, steps = episodes.slope.shape
-    ne, nh = lattice.shape
-    shape = (n, ne - 1, nh - 1)
+@dataclass
+class UpperResult:
+    """The upper search on a lattice's cells: each episode's value and, per step and cell,
+    what :func:`alive_cells` reads."""
+
+    value: np.ndarray  # (n,)
+    to_go: np.ndarray  # (n, T, cells_e, cells_H): the most steps t.. can earn from the cell
+    step: np.ndarray  # (n, T, cells_e, cells_H): the most step t itself can earn there
+    margin: np.ndarray  # (n, T): the step's margin (rounding, a snap's slack strip)
+
+
+def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
+                      slope: np.ndarray, slip: np.ndarray) -> np.ndarray:
+    """``s`` (n, n_e, n_H, 4) node values at the nodes ``e`` x ``h``, with (without a
+    front-load rule) each node's own reward and cost were the vehicle to run there
+    appended as channels 4 and 5: over a cell, T_D minus a penalty (an indicator or a
+    hinge of the distance outside the box) is largest at a corner."""
+    if setup.front_load_fraction is not None:
+        return s
+    n, ne, nh = s.shape[:3]
+    run_nodes = s.reshape(-1, 4).copy()
+    run_nodes[:, 1:3] = np.maximum(np.abs(run_nodes[:, 1:3]), 1.0)
+    run_nodes[:, 3] = 1.0
+    E, Hh = np.meshgrid(e, h, indexing="ij")
+    r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(slope, ne * nh),
+                                   np.repeat(slip, ne * nh), np.tile(E.ravel(), n),
+                                   np.tile(Hh.ravel(), n))
+    return np.concatenate([s, r_nodes.reshape(n, ne, nh, 1), c_nodes.reshape(n, ne, nh, 1)],
+                          axis=-1)
+
+
+def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
+               margin: np.ndarray, gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One step of the upper search over cells: ``corners`` (per channel, the four corners'
+    values, :func:`_reachable_corners`), ``inside`` the cells with a point the mechanism can
+    be at, ``cont`` (n, cells..., budget) the most the steps after can earn from each cell
+    per cost spent, ``margin`` (n, 1, 1) and ``gain`` (n, 1, 1) the factor of T_D in the
+    reward. Returns the most this step and after can earn (as ``cont``) and the most this
+    step alone can earn (n, cells...)."""
     budget = budget_of(setup)
-    nb = 1 if budget is None else budget + 1
+    shape = inside.shape
     ir = float(setup.infeasible_reward)
-    f = getattr(setup, "front_load_fraction", None)
-    coef = move_coefficients(setup, episodes.slope)
-    cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
-    cont = np.zeros(shape + (nb,))
     neg = -np.inf
-    clip = _reach_clips(setup, lattice, episodes.start)
-    slack = lattice_slack(setup)
-    steps_ = (lattice.eccentricity[1] - lattice.eccentricity[0],
-              lattice.hook_height[1] - lattice.hook_height[0])
-    weight = float(setup.weight)
-
-    def margin(s: np.ndarray) -> np.ndarray:
-        # rounding, plus what a snap's slack strip beyond a cell can add: slack times the
-        # steepest T_D / W along each axis at this step (T_D is linear along a lattice
-        # segment at fixed e or H, so that is its largest slope)
-        out = np.full((s.shape[0], 1, 1), ROUNDING_MARGIN)
-        for j, axis in ((0, 1), (1, 2)):
-            if slack[j] > 0:
-                g = np.abs(np.diff(s[..., 0], axis=axis)).max(axis=(1, 2)) / steps_[j]
-                out += (slack[j] * g / weight)[:, None, None]
-        return out
-
-    E, Hh = np.meshgrid(lattice.eccentricity, lattice.hook_height, indexing="ij")
-    e_nodes, h_nodes = np.tile(E.ravel(), n), np.tile(Hh.ravel(), n)
-    for t in range(steps - 1, -1, -1):
-        s = surf[:, t]
-        if f is None:
-            # each node's own reward and cost were the vehicle to run there: over a cell,
-            # T_D minus a penalty (an indicator or a hinge of the distance outside the
-            # box) is largest at a corner
-            run_nodes = s.reshape(-1, 4).copy()
-            run_nodes[:, 1:3] = np.maximum(np.abs(run_nodes[:, 1:3]), 1.0)
-            run_nodes[:, 3] = 1.0
-            r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(episodes.slope[:, t],
-                                                                       ne * nh),
-                                         np.repeat(episodes.slip_ratio[:, t], ne * nh),
-                                         e_nodes, h_nodes)
-            s = np.concatenate([s, r_nodes.reshape(n, ne, nh, 1),
-                                c_nodes.reshape(n, ne, nh, 1)], axis=-1)
-        corners, inside = _reachable_corners(s, clip, t)
-        td_c, wf_c, wr_c, fe_c = corners[:4]
-        mx, mn = np.maximum.reduce, np.minimum.reduce
-        wf_max, wf_min = mx(wf_c), mn(wf_c)
-        wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
-        ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
-        may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
-        may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
-        shifted = _shifted(cont) if budget is not None else None
-        if f is None:
-            r_run = mx(corners[4]) + margin(s)
-            if budget is None:
-                q = np.where(may_run, r_run, neg)[..., None] + cont
-            else:
-                spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
-                q = np.where(may_run[..., None],
-                             r_run[..., None] + _with_budget(cont, spend_run, shifted), neg)
+    td_c, wf_c, wr_c, fe_c = corners[:4]
+    mx, mn = np.maximum.reduce, np.minimum.reduce
+    wf_max, wf_min = mx(wf_c), mn(wf_c)
+    wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
+    ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
+    may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
+    may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
+    shifted = _shifted(cont) if budget is not None else None
+    if setup.front_load_fraction is None:
+        r_run = np.where(may_run, mx(corners[4]) + margin, neg)
+        if budget is None:
+            q = r_run[..., None] + cont
         else:
-            g = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
-            a_c = [g * td for td in td_c]
-            r_free, r_viol, r_any = _front_load_values(setup, a_c, wf_c, wf_max, wf_min,
-                                                       may_run)
-            mg = margin(s)
-            if budget is None:
-                q = (r_any + mg)[..., None] + cont
-            else:
-                q = np.maximum((r_free + mg)[..., None] + cont, (r_viol + mg)[..., None] + shifted)
-        # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
-        # episode ends (or, where the task says so, goes on)
-        if not setup.terminate_on_infeasible:
-            after = cont if budget is None else shifted
+            spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
+            q = r_run[..., None] + _with_budget(cont, spend_run, shifted)
+    else:
+        a_c = [gain * td for td in td_c]
+        r_free, r_viol, r_run = _front_load_values(setup, a_c, wf_c, wf_max, wf_min, may_run)
+        r_run = r_run + margin
+        if budget is None:
+            q = r_run[..., None] + cont
         else:
-            after = np.zeros(shape + (nb,))
-            if budget is not None:
-                after = _shifted(after)
-        stop = after + ir + ROUNDING_MARGIN
-        q = np.maximum(q, np.where(may_stop[..., None], stop, neg))
-        cont = priced_window_max(q, lattice.cell_reach,
-                                 None if coef is None else coef[:, t], cell_dists)
-    # the first action: every cell some point of which lies within one action of the start,
-    # net of the shortest move from the start into it (a point of cell c lies in
-    # [x_c − slack, x_{c+1} − slack))
-    out = np.empty(n)
-    e, h = lattice.eccentricity, lattice.hook_height
+            q = np.maximum((r_free + margin)[..., None] + cont,
+                           (r_viol + margin)[..., None] + shifted)
+    # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
+    # episode ends (or, where the task says so, goes on)
+    if not setup.terminate_on_infeasible:
+        after = cont if budget is None else shifted
+    else:
+        after = np.zeros(cont.shape)
+        if budget is not None:
+            after = _shifted(after)
+    stop = np.where(may_stop, ir + ROUNDING_MARGIN, neg)
+    q = np.maximum(q, stop[..., None] + after)
+    return q, np.maximum(r_run, stop)
+
+
+def _first_window(setup: Any, e: np.ndarray, h: np.ndarray, start: np.ndarray,
+                  coef: np.ndarray | None) -> np.ndarray:
+    """Over the cells of the nodes ``e`` x ``h``: minus the price of the shortest first move
+    from ``start`` into the cell where some point of it lies within one action of the start
+    (a point of cell c lies in [x_c − slack, x_{c+1} − slack)), −inf elsewhere."""
     s_e, s_h = lattice_slack(setup)
     slack_e = setup.eccentricity_rate * (1 + 1e-9) + s_e
     slack_h = setup.hook_height_rate * (1 + 1e-9) + s_h
-    for k in range(n):
-        e0, h0 = episodes.start[k]
+    e0, h0 = start
+    de = np.maximum(0.0, np.maximum(e[:-1] - e0, e0 - e[1:]))
+    dh = np.maximum(0.0, np.maximum(h[:-1] - h0, h0 - h[1:]))
+    ok = (de <= slack_e)[:, None] & (dh <= slack_h)[None, :]
+    price = np.zeros(ok.shape)
+    if coef is not None:
         e_up, e_down = np.maximum(0.0, e[:-1] - s_e - e0), np.maximum(0.0, e0 - e[1:])
         h_up, h_down = np.maximum(0.0, h[:-1] - s_h - h0), np.maximum(0.0, h0 - h[1:])
-        de = np.maximum(0.0, np.maximum(e[:-1] - e0, e0 - e[1:]))
-        dh = np.maximum(0.0, np.maximum(h[:-1] - h0, h0 - h[1:]))
-        ok = (de <= slack_e)[:, None] & (dh <= slack_h)[None, :]
-        first = q[k, ..., 0]
-        if coef is not None:
-            c = coef[k, 0] * (1.0 - 1e-9)
-            first = first - ((c[0] * e_up + c[1] * e_down)[:, None]
-                             + (c[2] * h_up + c[3] * h_down)[None, :])
-        out[k] = float(np.max(np.where(ok, first, neg)))
+        c = coef * (1.0 - 1e-9)
+        price = ((c[0] * e_up + c[1] * e_down)[:, None] + (c[2] * h_up + c[3] * h_down)[None, :])
+    return np.where(ok, -price, -np.inf)
+
+
+def _margins(setup: Any, lattice: Lattice, s: np.ndarray) -> np.ndarray:
+    """(n, 1, 1): the rounding margin, plus what a snap's slack strip beyond a cell can add:
+    slack times the steepest T_D / W along each axis at this step (``s``: the step's node
+    values; T_D is linear along a lattice segment at fixed e or H, so that is its largest
+    slope there and on any finer segment)."""
+    out = np.full((s.shape[0], 1, 1), ROUNDING_MARGIN)
+    slack = lattice_slack(setup)
+    steps = (lattice.eccentricity[1] - lattice.eccentricity[0],
+             lattice.hook_height[1] - lattice.hook_height[0])
+    for j, axis in ((0, 1), (1, 2)):
+        if slack[j] > 0:
+            g = np.abs(np.diff(s[..., 0], axis=axis)).max(axis=(1, 2)) / steps[j]
+            out += (slack[j] * g / float(setup.weight))[:, None, None]
+    return out
+
+
+def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> UpperResult:
+    """The upper value of each episode (see the module docstring)."""
+    n, steps = episodes.slope.shape
+    ne, nh = lattice.shape
+    nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
+    coef = move_coefficients(setup, episodes.slope)
+    cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
+    cont = np.zeros((n, ne - 1, nh - 1, nb))
+    clip = _reach_clips(setup, lattice, episodes.start)
+    to_go = np.empty((n, steps, ne - 1, nh - 1))
+    step = np.empty((n, steps, ne - 1, nh - 1))
+    margin = np.empty((n, steps))
+    for t in range(steps - 1, -1, -1):
+        s = _with_run_rewards(setup, surf[:, t], lattice.eccentricity, lattice.hook_height,
+                              episodes.slope[:, t], episodes.slip_ratio[:, t])
+        corners, inside = _reachable_corners(s, clip, t)
+        mg = _margins(setup, lattice, s)
+        gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
+        q, step[:, t] = _cell_step(setup, corners, inside, cont, mg, gain)
+        to_go[:, t], margin[:, t] = q[..., 0], mg[:, 0, 0]
+        cont = priced_window_max(q, lattice.cell_reach,
+                                 None if coef is None else coef[:, t], cell_dists)
+    value = np.array([np.max(_first_window(setup, lattice.eccentricity, lattice.hook_height,
+                                           episodes.start[k],
+                                           None if coef is None else coef[k, 0])
+                             + to_go[k, 0]) for k in range(n)])
+    return UpperResult(value, to_go, step, margin)
+
+
+#: A cell counts as passable where the most a path through it can earn is at least the
+#: threshold less this [reward units] (the sums' rounding is ~1e-14).
+ALIVE_TOLERANCE = 1e-9
+
+
+def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperResult,
+                threshold: np.ndarray) -> np.ndarray:
+    """(n, T, cells_e, cells_H): the cells a path earning more than ``threshold`` (n,) can
+    pass through at each step. A forward pass over the cells gives the most any path can
+    earn before reaching a cell (the cost budget relaxed), ``result.to_go`` the most after
+    it (no cost spent yet: the most a budget allows); a path through a cell earns no more
+    than their sum."""
+    n, steps = episodes.slope.shape
+    coef = move_coefficients(setup, episodes.slope)
+    # moving from cell c to c + d forward is moving from c + d to c backward: the window
+    # max's up and down prices swap
+    back = None if coef is None else coef[..., [1, 0, 3, 2]]
+    dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
+    before = np.stack([_first_window(setup, lattice.eccentricity, lattice.hook_height,
+                                     episodes.start[k], None if coef is None else coef[k, 0])
+                       for k in range(n)])
+    out = np.empty(result.to_go.shape, dtype=bool)
+    bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
+    for t in range(steps):
+        out[:, t] = before + result.to_go[:, t] >= bar
+        if t + 1 < steps:
+            before = priced_window_max((before + result.step[:, t])[..., None],
+                                       lattice.cell_reach,
+                                       None if back is None else back[:, t + 1], dists)[..., 0]
+    return out
+
+
+def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int, int],
+                   episodes: Episodes, surf: np.ndarray, result: UpperResult,
+                   alive: np.ndarray) -> np.ndarray:
+    """The upper search on ``fine`` (``cells`` subdivided by ``factors``,
+    :func:`.lattice.subdivide`) over the fine cells inside the ``alive`` cells of
+    ``cells`` only (``surf``: node values on ``cells``, interpolated to the fine nodes:
+    bilinear inside each cell): the most a path that passes only alive cells can earn
+    (n,), −inf where none can. Each step searches the box around that step's alive cells."""
+    n, steps = episodes.slope.shape
+    me, mh = factors
+    nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
+    coef = move_coefficients(setup, episodes.slope)
+    dists = (cell_distance(fine.eccentricity), cell_distance(fine.hook_height))
+    fine_cells = (len(fine.eccentricity) - 1, len(fine.hook_height) - 1)
+    re, rh = fine.cell_reach
+    out = np.full(n, -np.inf)
+    for k in range(n):
+        clips = _reach_clips(setup, fine, episodes.start[k:k + 1])
+        q_next, box_next = None, None
+        for t in range(steps - 1, -1, -1):
+            live = alive[k, t]
+            rows, cols = np.flatnonzero(live.any(axis=1)), np.flatnonzero(live.any(axis=0))
+            if rows.size == 0:
+                break
+            i0, i1, l0, l1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            box = (i0 * me, i1 * me, l0 * mh, l1 * mh)  # fine cells [a0, a1) x [b0, b1)
+            s = subdivide_values(subdivide_values(surf[k:k + 1, t, i0:i1 + 1, l0:l1 + 1], me,
+                                                  1), mh, 2)
+            e = fine.eccentricity[box[0]:box[1] + 1]
+            h = fine.hook_height[box[2]:box[3] + 1]
+            s = _with_run_rewards(setup, s, e, h, episodes.slope[k:k + 1, t],
+                                  episodes.slip_ratio[k:k + 1, t])
+            # the box reachable from the start, its node indices counted from the box's
+            box_clip = [None if c is None else (c[0] - first, c[1], c[2])
+                        for c, first in zip(clips, (box[0], box[2]), strict=True)]
+            corners, inside = _reachable_corners(s, box_clip, t)
+            inside = inside & np.repeat(np.repeat(live[i0:i1, l0:l1], me, axis=0), mh,
+                                        axis=1)[None]
+            size = (box[1] - box[0], box[3] - box[2])
+            if q_next is None:
+                cont = np.zeros((1,) + size + (nb,))
+            else:
+                # the next step's values on the box widened by one action, then its window
+                r0, r1 = max(0, box[0] - re), min(fine_cells[0], box[1] + re)
+                s0, s1 = max(0, box[2] - rh), min(fine_cells[1], box[3] + rh)
+                region = np.full((1, r1 - r0, s1 - s0, nb), -np.inf)
+                a0, a1 = max(r0, box_next[0]), min(r1, box_next[1])
+                b0, b1 = max(s0, box_next[2]), min(s1, box_next[3])
+                if a0 < a1 and b0 < b1:
+                    region[0, a0 - r0:a1 - r0, b0 - s0:b1 - s0] = q_next[
+                        a0 - box_next[0]:a1 - box_next[0], b0 - box_next[2]:b1 - box_next[2]]
+                window = priced_window_max(region, fine.cell_reach,
+                                           None if coef is None else coef[k:k + 1, t + 1],
+                                           dists)
+                cont = window[:, box[0] - r0:box[1] - r0, box[2] - s0:box[3] - s0]
+            gain = _gain_factor(setup, episodes.slip_ratio[k:k + 1, t])[:, None, None]
+            q, _ = _cell_step(setup, corners, inside, cont,
+                              np.full((1, 1, 1), result.margin[k, t]), gain)
+            q_next, box_next = q[0], box
+        else:
+            out[k] = np.max(_first_window(setup, e, h, episodes.start[k],
+                                          None if coef is None else coef[k, 0])
+                            + q_next[..., 0])
     return out
 
 

@@ -151,6 +151,44 @@ def node_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
     return Lattice(axes[0], axes[1], tuple(reach), tuple(reach), tuple(index), tuple(frac))
 
 
+def subdivide(grid: TableGrid, lattice: Lattice, factors: tuple[int, int],
+              rates: tuple[float, float], slack: tuple[float, float] = (0.0, 0.0)) -> Lattice:
+    """The upper side's ``lattice`` with every cell split into ``factors[0]`` x
+    ``factors[1]`` cells: its lines are kept exactly (a fine cell lies in one of its cells,
+    fine index // factor = its cell's index) and the cell reach is :func:`make_lattice`'s
+    for the finer step."""
+    axes, node_reach, cell_reach, index, frac = [], [], [], [], []
+    for j, (nodes, m, rate, tol) in enumerate(zip((lattice.eccentricity, lattice.hook_height),
+                                                  factors, rates, slack, strict=True)):
+        part = np.arange(m) / m
+        fine = np.append((nodes[:-1, None] + np.diff(nodes)[:, None] * part[None, :]).ravel(),
+                         nodes[-1])
+        step = float(np.min(np.diff(fine)))
+        table = grid.nodes(2 + j)
+        cell = np.clip(np.searchsorted(table, fine, side="right") - 1, 0, len(table) - 2)
+        axes.append(fine)
+        index.append(cell.astype(np.intp))
+        frac.append((fine - table[cell]) / (table[cell + 1] - table[cell]))
+        w = rate / step
+        node_reach.append(int(math.floor(w + 1e-9)))
+        exact = _whole(w) and tol < 0.5 * step
+        cell_reach.append(int(round(w)) if exact else 1 + int(math.floor((rate + tol) / step
+                                                                          + 1e-9)))
+    return Lattice(axes[0], axes[1], tuple(node_reach), tuple(cell_reach), tuple(index),
+                   tuple(frac))
+
+
+def subdivide_values(x: np.ndarray, factor: int, axis: int) -> np.ndarray:
+    """Values at the nodes of an axis (``axis`` of ``x``, consecutive nodes) interpolated
+    linearly to the ``factor`` times finer nodes of its subdivision (:func:`subdivide`)."""
+    if factor == 1:
+        return x
+    x = np.moveaxis(x, axis, 0)
+    w = (np.arange(factor) / factor).reshape((1, factor) + (1,) * (x.ndim - 1))
+    inner = (x[:-1, None] * (1.0 - w) + x[1:, None] * w).reshape((-1,) + x.shape[1:])
+    return np.moveaxis(np.concatenate([inner, x[-1:]]), 0, axis)
+
+
 def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.ndarray,
                  channels: tuple[int, ...]) -> np.ndarray:
     """The table at each (slope, slip) pair, as the env interpolates it (clamped to the

@@ -106,7 +106,7 @@ def _path_return(setup, lattice, eps, surf, coefficients, path) -> float:
 def test_planted_lower_is_the_best_node_path_and_upper_bounds_every_path(hinge, drive):
     setup, lattice, eps, surf, coef = _planted(hinge, drive)
     low = lower(setup, lattice, eps, surf)
-    up = upper(setup, lattice, eps, surf)
+    up = upper(setup, lattice, eps, surf).value
     nodes = list(itertools.product(lattice.eccentricity, lattice.hook_height))
 
     def reachable(a, b, tol=1e-12):
@@ -140,7 +140,7 @@ def test_the_planted_upper_catches_a_path_above_it():
     """The check is not vacuous: a return above the planted upper value (a controller
     paid more than the rules) is one the test would see."""
     setup, lattice, eps, surf, coef = _planted(1.0, True)
-    up = upper(setup, lattice, eps, surf)
+    up = upper(setup, lattice, eps, surf).value
     low = lower(setup, lattice, eps, surf)
     cheat = _path_return(setup, lattice, eps, surf, None, low.path[0]) + 0.5
     assert cheat > up[0]
