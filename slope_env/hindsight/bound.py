@@ -84,6 +84,14 @@ def _flat_of(setup: Any, soil: int) -> np.ndarray:
     return setup.interpolator.flat[soil * n:(soil + 1) * n]
 
 
+def episodes_of(setup: Any, trajectories: Sequence[Trajectory]) -> Episodes:
+    """The recorded ``trajectories`` as the search reads them."""
+    return Episodes(slope=np.stack([t.slope for t in trajectories]),
+                    slip_ratio=np.stack([t.slip_ratio for t in trajectories]),
+                    flats=[_flat_of(setup, t.soil) for t in trajectories],
+                    start=np.array([t.start for t in trajectories]))
+
+
 def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndarray]:
     """Step ``env`` from ``seed`` towards each (e, H) of ``path`` until the episode ends
     (NaN rows: the search's episode has ended; raises :class:`BoundError` if the env's
@@ -175,10 +183,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     out: list[EpisodeBound] = []
     for start in range(0, len(trajectories), chunk):
         part = trajectories[start:start + chunk]
-        eps = Episodes(slope=np.stack([t.slope for t in part]),
-                       slip_ratio=np.stack([t.slip_ratio for t in part]),
-                       flats=[_flat_of(setup, t.soil) for t in part],
-                       start=np.array([t.start for t in part]))
+        eps = episodes_of(setup, part)
         surf = surfaces(setup, lattice, eps)
         low = lower(setup, lattice, eps, surf)
         surf_cells = surf if same else surfaces(setup, cells, eps)

@@ -353,8 +353,12 @@ class UpperResult:
     what :func:`alive_cells` reads."""
 
     value: np.ndarray  # (n,)
-    to_go: np.ndarray  # (n, T, cells_e, cells_H): the most steps t.. can earn from the cell
-    step: np.ndarray  # (n, T, cells_e, cells_H): the most step t itself can earn there
+    # (n, T, cells_e, cells_H, budget): the most steps t.. can earn from the cell, per cost
+    # spent before t
+    to_go: np.ndarray
+    # (n, T, cells_e, cells_H, 2): the most step t itself can earn in the cell at no cost
+    # and at one cost step, where the episode goes on after it (−inf: no such point)
+    step: np.ndarray
     margin: np.ndarray  # (n, T): the step's margin (rounding, a snap's slack strip)
 
 
@@ -385,7 +389,8 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
     be at, ``cont`` (n, cells..., budget) the most the steps after can earn from each cell
     per cost spent, ``margin`` (n, 1, 1) and ``gain`` (n, 1, 1) the factor of T_D in the
     reward. Returns the most this step and after can earn (as ``cont``) and the most this
-    step alone can earn (n, cells...)."""
+    step alone can earn where the episode goes on, at no cost and at one cost step (n,
+    cells..., 2)."""
     budget = budget_of(setup)
     shape = inside.shape
     ir = float(setup.infeasible_reward)
@@ -402,18 +407,22 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
         r_run = np.where(may_run, mx(corners[4]) + margin, neg)
         if budget is None:
             q = r_run[..., None] + cont
+            free, costly = r_run, np.full(shape, neg)
         else:
             spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
             q = r_run[..., None] + _with_budget(cont, spend_run, shifted)
+            free, costly = np.where(spend_run > 0, neg, r_run), np.where(spend_run > 0, r_run,
+                                                                         neg)
     else:
         a_c = [gain * td for td in td_c]
         r_free, r_viol, r_run = _front_load_values(setup, a_c, wf_c, wf_max, wf_min, may_run)
         r_run = r_run + margin
         if budget is None:
             q = r_run[..., None] + cont
+            free, costly = r_run, np.full(shape, neg)
         else:
-            q = np.maximum((r_free + margin)[..., None] + cont,
-                           (r_viol + margin)[..., None] + shifted)
+            free, costly = r_free + margin, r_viol + margin
+            q = np.maximum(free[..., None] + cont, costly[..., None] + shifted)
     # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
     # episode ends (or, where the task says so, goes on)
     if not setup.terminate_on_infeasible:
@@ -424,7 +433,12 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
             after = _shifted(after)
     stop = np.where(may_stop, ir + ROUNDING_MARGIN, neg)
     q = np.maximum(q, stop[..., None] + after)
-    return q, np.maximum(r_run, stop)
+    if not setup.terminate_on_infeasible:
+        if budget is None:
+            free = np.maximum(free, stop)
+        else:
+            costly = np.maximum(costly, stop)
+    return q, np.stack([free, costly], axis=-1)
 
 
 def _first_window(setup: Any, e: np.ndarray, h: np.ndarray, start: np.ndarray,
@@ -473,8 +487,8 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
     cont = np.zeros((n, ne - 1, nh - 1, nb))
     clip = _reach_clips(setup, lattice, episodes.start)
-    to_go = np.empty((n, steps, ne - 1, nh - 1))
-    step = np.empty((n, steps, ne - 1, nh - 1))
+    to_go = np.empty((n, steps, ne - 1, nh - 1, nb))
+    step = np.empty((n, steps, ne - 1, nh - 1, 2))
     margin = np.empty((n, steps))
     for t in range(steps - 1, -1, -1):
         s = _with_run_rewards(setup, surf[:, t], lattice.eccentricity, lattice.hook_height,
@@ -483,13 +497,13 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         mg = _margins(setup, lattice, s)
         gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
         q, step[:, t] = _cell_step(setup, corners, inside, cont, mg, gain)
-        to_go[:, t], margin[:, t] = q[..., 0], mg[:, 0, 0]
+        to_go[:, t], margin[:, t] = q, mg[:, 0, 0]
         cont = priced_window_max(q, lattice.cell_reach,
                                  None if coef is None else coef[:, t], cell_dists)
     value = np.array([np.max(_first_window(setup, lattice.eccentricity, lattice.hook_height,
                                            episodes.start[k],
                                            None if coef is None else coef[k, 0])
-                             + to_go[k, 0]) for k in range(n)])
+                             + to_go[k, 0, ..., 0]) for k in range(n)])
     return UpperResult(value, to_go, step, margin)
 
 
@@ -502,26 +516,31 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
                 threshold: np.ndarray) -> np.ndarray:
     """(n, T, cells_e, cells_H): the cells a path earning more than ``threshold`` (n,) can
     pass through at each step. A forward pass over the cells gives the most any path can
-    earn before reaching a cell (the cost budget relaxed), ``result.to_go`` the most after
-    it (no cost spent yet: the most a budget allows); a path through a cell earns no more
-    than their sum."""
+    earn before reaching a cell having spent b cost steps, ``result.to_go`` the most after
+    it; a path through a cell earns no more than the largest sum over b."""
     n, steps = episodes.slope.shape
     coef = move_coefficients(setup, episodes.slope)
     # moving from cell c to c + d forward is moving from c + d to c backward: the window
     # max's up and down prices swap
     back = None if coef is None else coef[..., [1, 0, 3, 2]]
     dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
-    before = np.stack([_first_window(setup, lattice.eccentricity, lattice.hook_height,
-                                     episodes.start[k], None if coef is None else coef[k, 0])
-                       for k in range(n)])
-    out = np.empty(result.to_go.shape, dtype=bool)
+    nb = result.to_go.shape[-1]
+    before = np.full(result.to_go.shape[:1] + result.to_go.shape[2:], -np.inf)
+    before[..., 0] = np.stack([_first_window(setup, lattice.eccentricity, lattice.hook_height,
+                                             episodes.start[k],
+                                             None if coef is None else coef[k, 0])
+                               for k in range(n)])
+    out = np.empty(result.to_go.shape[:-1], dtype=bool)
     bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
     for t in range(steps):
-        out[:, t] = before + result.to_go[:, t] >= bar
+        out[:, t] = (before + result.to_go[:, t]).max(axis=-1) >= bar
         if t + 1 < steps:
-            before = priced_window_max((before + result.step[:, t])[..., None],
-                                       lattice.cell_reach,
-                                       None if back is None else back[:, t + 1], dists)[..., 0]
+            after = before + result.step[:, t, ..., 0, None]
+            if nb > 1:  # a cost step moves the budget spent up by one
+                after[..., 1:] = np.maximum(after[..., 1:], before[..., :-1]
+                                            + result.step[:, t, ..., 1, None])
+            before = priced_window_max(after, lattice.cell_reach,
+                                       None if back is None else back[:, t + 1], dists)
     return out
 
 

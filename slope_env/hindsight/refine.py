@@ -2,11 +2,11 @@
 
 With a hinge on the front-load deficit the best points of a step lie on the kink W_f = f W,
 and with a mechanism drive the best path follows the optimum in small moves: both lie
-between the lattice's nodes. :func:`refine_path` improves a path by a
-dynamic programme over a band of :data:`SUBDIVISIONS` finer points per lattice step
-around the path on both axes, with each point's own reward (the
-table's value there: bilinear inside a lattice cell), the rate limit and each move's
-price exactly. The caller replays the result and keeps it only if the env returns more.
+between the lattice's nodes. :func:`refine_path` improves a path by
+dynamic programmes over a band of finer points around the path on both axes, with each
+point's own reward (the table's value there: bilinear inside a lattice cell), the rate
+limit and each move's price exactly, each round around the last one's result and finer
+(:data:`SCHEDULE`). The caller replays the result and keeps it only if the env returns more.
 """
 
 from __future__ import annotations
@@ -17,12 +17,11 @@ import numpy as np
 
 from .lattice import Lattice
 
-#: Finer points per lattice step in the band around the path.
-SUBDIVISIONS = 4
-#: The band reaches this many lattice steps either side of the path.
-BAND = 2
-#: Passes over the two axes (e, then H).
-ROUNDS = 3
+#: The rounds of refinement: (points per lattice step, points of the band either side of
+#: the path) on each axis; two wide rounds (2 lattice steps either side), then two narrow
+#: ones that place the path to 1/64 of a step (the best points lie on the kink W_f = f W,
+#: between the points of the wide rounds).
+SCHEDULE = ((4, 8), (4, 8), (16, 8), (64, 8))
 
 
 def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
@@ -45,18 +44,19 @@ def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
 
 
 def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
-             surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray
-             ) -> np.ndarray:
-    """The best path within the band around ``path`` on both axes at once."""
+             surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray,
+             subdivisions: int, band: int) -> np.ndarray:
+    """The best path within the band around ``path`` on both axes at once: ``band``
+    points either side, ``subdivisions`` per lattice step."""
     steps = path.shape[0]
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     ranges = (setup.eccentricity_range, setup.hook_height_range)
     xs, insides, prices = [], [], []
     for j, nodes in enumerate((lattice.eccentricity, lattice.hook_height)):
-        delta = float(np.min(np.diff(nodes))) / SUBDIVISIONS
-        offsets = np.arange(-BAND * SUBDIVISIONS, BAND * SUBDIVISIONS + 1) * delta
+        delta = float(np.min(np.diff(nodes))) / subdivisions
+        offsets = np.arange(-band, band + 1) * delta
         x = path[:, j, None] + offsets[None, :]
-        x[:, BAND * SUBDIVISIONS] = path[:, j]
+        x[:, band] = path[:, j]
         lo, hi = ranges[j]
         insides.append((x >= lo - 1e-12) & (x <= hi + 1e-12))
         xs.append(np.clip(x, lo, hi))
@@ -113,13 +113,15 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
 def refine_path(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
                 surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray
                 ) -> np.ndarray | None:
-    """``path`` ((T, 2), one episode) improved in the band around it, :data:`ROUNDS` times
-    (each round around the last), or None where it ends before the time limit (it is kept
-    as it is). ``rules(values, slope, slip, e, h)`` -> (reward, terminates, usable) at
-    points; ``coef``: (T, 4) the moves' price coefficients, None for free moves."""
+    """``path`` ((T, 2), one episode) improved in the band around it, round by round
+    (:data:`SCHEDULE`, each around the last), or None where it ends before the time
+    limit (it is kept as it is). ``rules(values, slope, slip, e, h)`` -> (reward,
+    terminates, usable) at points; ``coef``: (T, 4) the moves' price coefficients, None
+    for free moves."""
     if np.isnan(path).any():
         return None
     out = path.copy()
-    for _ in range(ROUNDS):
-        out = _band_dp(setup, lattice, rules, slope, slip, surf, coef, start, out)
+    for subdivisions, band in SCHEDULE:
+        out = _band_dp(setup, lattice, rules, slope, slip, surf, coef, start, out,
+                       subdivisions, band)
     return out
