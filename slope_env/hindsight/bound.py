@@ -40,7 +40,9 @@ from .trajectory import BoundError, Trajectory, make_episode_env, record_traject
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
 #: gap under 1e-3 of the return on the registered ids (docs/bound.md); a front-load
-#: constraint's optimum lies on the line W_f = f W, off the lattice, so e is refined more.
+#: constraint's optimum lies on the line W_f = f W, off the lattice, so the lower side's
+#: e is refined more (the upper side's first search only prunes, its second sets the
+#: precision: :data:`UPPER_STEPS_PER_RATE`).
 DEFAULT_PER_RATE = (2, 7)
 CONSTRAINED_PER_RATE = (4, 7)
 #: The finest default lattice step on each axis (e [-], H [cm]): with slow actuators a
@@ -116,11 +118,13 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
     return total, cost, np.asarray(actions).reshape(-1, 2)
 
 
-def default_per_rate(setup: Any) -> tuple[int, int]:
-    """The task's lattice steps per rate: :data:`DEFAULT_PER_RATE` (or
-    :data:`CONSTRAINED_PER_RATE`), fewer where that would make the step finer than
-    :data:`MIN_STEP` (slow actuators; at least one step per rate)."""
-    base = DEFAULT_PER_RATE if setup.front_load_fraction is None else CONSTRAINED_PER_RATE
+def default_per_rate(setup: Any, cells: bool = False) -> tuple[int, int]:
+    """The task's lattice steps per rate: :data:`DEFAULT_PER_RATE` (the lower side's
+    under a front-load rule: :data:`CONSTRAINED_PER_RATE`; ``cells``: the upper side's),
+    fewer where that would make the step finer than :data:`MIN_STEP` (slow actuators; at
+    least one step per rate)."""
+    base = (DEFAULT_PER_RATE if setup.front_load_fraction is None or cells
+            else CONSTRAINED_PER_RATE)
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     return tuple(max(1, min(k, math.floor(rate / least + 1e-9)))
                  for k, rate, least in zip(base, rates, MIN_STEP, strict=True))
@@ -132,7 +136,7 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
     ``cells``: the upper side's (:func:`.lattice.make_lattice`), else the lower side's
     (:func:`.lattice.node_lattice`)."""
     if per_rate is None:
-        per_rate = default_per_rate(setup)
+        per_rate = default_per_rate(setup, cells)
     args = (setup.grid, setup.eccentricity_range, setup.hook_height_range,
             (setup.eccentricity_rate, setup.hook_height_rate), per_rate, lattice_slack(setup))
     return make_lattice(*args, cells=True) if cells else node_lattice(*args)
@@ -190,10 +194,12 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         up = upper(setup, cells, eps, surf_cells)
         # paths moved off the lattice: the better replay counts
         moved: list[list[np.ndarray | None]] = []
+        around = low.path
         if setup.front_load_fraction is not None and budget is not None:
-            moved.append(list(track_constraint(setup, lattice, eps, surf, low.path)))
+            around = track_constraint(setup, lattice, eps, surf, low.path)
+            moved.append(list(around))
         if refines(setup):
-            moved.append(refined_paths(setup, lattice, eps, surf, low.path))
+            moved.append(refined_paths(setup, lattice, eps, surf, around))
         best = []
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])

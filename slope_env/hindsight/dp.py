@@ -95,7 +95,7 @@ def surfaces(setup: Any, lattice: Lattice, episodes: Episodes) -> np.ndarray:
     for k in range(n):
         reduced = reduce_table(setup.grid, episodes.flats[k], episodes.slope[k],
                                episodes.slip_ratio[k], rule_channels())
-        out[k] = node_values(lattice, reduced)
+        node_values(lattice, reduced, out=out[k])
     return out
 
 
@@ -612,22 +612,29 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
 
 def refines(setup: Any) -> bool:
     """Whether the lower path is refined off the lattice (:mod:`.refine`): where the best
-    points lie between nodes (a hinge on W_f, a mechanism drive) and no cost is counted."""
-    return budget_of(setup) is None and (
-        getattr(setup, "front_load_penalty_slope", None) is not None
-        or getattr(setup, "mechanism_drive", None) is not None)
+    points lie between nodes (on the front-load line W_f = f W, or, with a mechanism drive,
+    following the optimum in small moves)."""
+    return (setup.front_load_fraction is not None
+            or getattr(setup, "mechanism_drive", None) is not None)
 
 
 def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
                   path: np.ndarray) -> list[np.ndarray | None]:
-    """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is)."""
+    """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is). The
+    cost is counted as by :func:`lower` (a W_f within :data:`CONSTRAINT_MARGIN` of the
+    constraint violates it)."""
+    budget = budget_of(setup)
+    shift = -CONSTRAINT_MARGIN if budget is not None else 0.0
+
     def rules(vals, slope, slip, e, h):
         r, term, _ = rules_at(setup, vals, slope, slip, e, h)
-        return r, term, ~ambiguous(vals)
+        cost = rules_at(setup, vals, slope, slip, e, h, wf_shift=shift)[2] if shift else 0.0
+        return r, term, ~ambiguous(vals), np.broadcast_to(cost, r.shape)
 
     coef = move_coefficients(setup, episodes.slope)
     return [refine_path(setup, lattice, rules, episodes.slope[k], episodes.slip_ratio[k],
-                        surf[k], None if coef is None else coef[k], episodes.start[k], path[k])
+                        surf[k], None if coef is None else coef[k], episodes.start[k], path[k],
+                        budget)
             for k in range(path.shape[0])]
 
 

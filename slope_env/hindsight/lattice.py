@@ -212,21 +212,20 @@ def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.
     return out
 
 
-def _axis_matrix(index: np.ndarray, fraction: np.ndarray, n_table: int) -> np.ndarray:
-    """Linear interpolation from the table's nodes to the lattice's along one axis."""
-    p = np.zeros((len(index), n_table))
-    rows = np.arange(len(index))
-    p[rows, index] += 1.0 - fraction
-    p[rows, index + 1] += fraction
-    return p
-
-
-def node_values(lattice: Lattice, reduced: np.ndarray) -> np.ndarray:
+def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = None
+                ) -> np.ndarray:
     """The reduced tables (``reduce_table``) at every lattice node:
-    ``(K, n_e, n_H, channels)``."""
-    pe = _axis_matrix(lattice.table_index[0], lattice.table_fraction[0], reduced.shape[1])
-    ph = _axis_matrix(lattice.table_index[1], lattice.table_fraction[1], reduced.shape[2])
-    return np.einsum("ia,kabc,jb->kijc", pe, reduced, ph, optimize=True)
+    ``(K, n_e, n_H, channels)`` (written into ``out`` if given): linear along H, then
+    along e, one e node at a time (no temporary of the result's size)."""
+    i, f = lattice.table_index[1], lattice.table_fraction[1][:, None]
+    along_h = reduced[:, :, i] * (1.0 - f) + reduced[:, :, i + 1] * f  # (K, n_e_table, n_H, c)
+    if out is None:
+        out = np.empty((reduced.shape[0], len(lattice.table_index[0])) + along_h.shape[2:])
+    for node, (cell, w) in enumerate(zip(lattice.table_index[0], lattice.table_fraction[0],
+                                         strict=True)):
+        np.multiply(along_h[:, cell], 1.0 - w, out=out[:, node])
+        out[:, node] += w * along_h[:, cell + 1]
+    return out
 
 
 def rule_channels() -> tuple[int, ...]:

@@ -5,8 +5,9 @@ and with a mechanism drive the best path follows the optimum in small moves: bot
 between the lattice's nodes. :func:`refine_path` improves a path by
 dynamic programmes over a band of finer points around the path on both axes, with each
 point's own reward (the table's value there: bilinear inside a lattice cell), the rate
-limit and each move's price exactly, each round around the last one's result and finer
-(:data:`SCHEDULE`). The caller replays the result and keeps it only if the env returns more.
+limit, each move's price and the episode's cost budget exactly, each round around the
+last one's result and finer (:data:`SCHEDULE`). The caller replays the result and keeps
+it only if the env returns more.
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ import numpy as np
 from .lattice import Lattice
 
 #: The rounds of refinement: (points per lattice step, points of the band either side of
-#: the path) on each axis; two wide rounds (2 lattice steps either side), then two narrow
-#: ones that place the path to 1/64 of a step (the best points lie on the kink W_f = f W,
-#: between the points of the wide rounds).
-SCHEDULE = ((4, 8), (4, 8), (16, 8), (64, 8))
+#: the path) on each axis: two wide rounds (4 and 2 lattice steps either side), then two
+#: narrow ones that place the path to 1/64 of a step (the best points lie on the line
+#: W_f = f W, between the points of the wide rounds).
+SCHEDULE = ((4, 16), (8, 16), (16, 8), (64, 8))
 
 
 def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
@@ -45,9 +46,10 @@ def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
 
 def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
              surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray,
-             subdivisions: int, band: int) -> np.ndarray:
+             subdivisions: int, band: int, budget: int | None) -> np.ndarray:
     """The best path within the band around ``path`` on both axes at once: ``band``
-    points either side, ``subdivisions`` per lattice step."""
+    points either side, ``subdivisions`` per lattice step, at most ``budget`` cost steps
+    (None: no limit)."""
     steps = path.shape[0]
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     ranges = (setup.eccentricity_range, setup.hook_height_range)
@@ -64,64 +66,74 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
         minus = np.zeros(steps) if coef is None else coef[:, 2 * j + 1]
         prices.append((plus, minus, rates[j] * (1 + 1e-12)))
     ke, kh = xs[0].shape[1], xs[1].shape[1]
+    nb = 1 if budget is None else budget + 1
     e = np.broadcast_to(xs[0][:, :, None], (steps, ke, kh))
     h = np.broadcast_to(xs[1][:, None, :], (steps, ke, kh))
     vals = values_at(lattice, surf, e, h)
     n = ke * kh
-    r, term, ok = rules(vals.reshape(-1, 4), np.repeat(slope, n), np.repeat(slip, n),
-                        e.ravel(), h.ravel())
+    r, term, ok, cost = rules(vals.reshape(-1, 4), np.repeat(slope, n), np.repeat(slip, n),
+                              e.ravel(), h.ravel())
     usable = (insides[0][:, :, None] & insides[1][:, None, :]
               & ~term.reshape(e.shape) & ok.reshape(e.shape))
     r = np.where(usable, r.reshape(e.shape), -np.inf)
+    spend = (cost.reshape(e.shape) > 0) if budget is not None else np.zeros(e.shape, bool)
 
     def price(j: int, t: int, d: np.ndarray) -> np.ndarray:
         plus, minus, rate = prices[j]
         cost = plus[t] * np.maximum(d, 0.0) + minus[t] * np.maximum(-d, 0.0)
         return np.where(np.abs(d) <= rate, cost, np.inf)
 
-    arg_h = np.zeros((steps, ke, kh), dtype=np.intp)
-    arg_e = np.zeros((steps, ke, kh), dtype=np.intp)
-    value = np.zeros((ke, kh))
-    for t in range(steps - 1, -1, -1):
-        if t == steps - 1:
-            value = r[t]
-            continue
+    def with_step(t: int, after: np.ndarray) -> np.ndarray:
+        """r_t + ``after`` (ke, kh, nb: per cost spent after step t) at the cost spent
+        before step t (−inf beyond the budget)."""
+        shifted = np.full(after.shape, -np.inf)
+        shifted[..., :-1] = after[..., 1:]
+        return r[t][..., None] + np.where(spend[t][..., None], shifted, after)
+
+    arg_h = np.zeros((steps, ke, kh, nb), dtype=np.intp)
+    arg_e = np.zeros((steps, ke, kh, nb), dtype=np.intp)
+    value = with_step(steps - 1, np.zeros((ke, kh, nb)))
+    layers = np.arange(nb)[None, :]
+    for t in range(steps - 2, -1, -1):
         # from (oe, oh) at t to (oe', oh') at t + 1: first over oh', then over oe'
         ph = price(1, t + 1, xs[1][t + 1][None, :] - xs[1][t][:, None])  # (oh, oh')
-        m = value[:, None, :] - ph[None, :, :]  # (oe', oh, oh')
-        ah = np.argmax(m, axis=2)
-        m = np.take_along_axis(m, ah[..., None], axis=2)[..., 0]  # (oe', oh)
+        m = value[:, None, :, :] - ph[None, :, :, None]  # (oe', oh, oh', b)
+        ah = np.argmax(m, axis=2)  # (oe', oh, b)
+        m = np.take_along_axis(m, ah[:, :, None, :], axis=2)[:, :, 0, :]  # (oe', oh, b)
         pe = price(0, t + 1, xs[0][t + 1][None, :] - xs[0][t][:, None])  # (oe, oe')
-        m2 = m[None, :, :] - pe[:, :, None]  # (oe, oe', oh)
-        ae = np.argmax(m2, axis=1)  # (oe, oh)
-        best = np.take_along_axis(m2, ae[:, None, :], axis=1)[:, 0, :]
-        arg_e[t], arg_h[t] = ae, ah[ae, np.arange(kh)[None, :]]
-        value = r[t] + best
-    first = (value - price(0, 0, xs[0][0] - start[0])[:, None]
+        m2 = m[None] - pe[:, :, None, None]  # (oe, oe', oh, b)
+        ae = np.argmax(m2, axis=1)  # (oe, oh, b)
+        best = np.take_along_axis(m2, ae[:, None, :, :], axis=1)[:, 0]
+        arg_e[t] = ae
+        arg_h[t] = ah[ae, np.arange(kh)[None, :, None], layers[None]]
+        value = with_step(t, best)
+    first = (value[..., 0] - price(0, 0, xs[0][0] - start[0])[:, None]
              - price(1, 0, xs[1][0] - start[1])[None, :])
     oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
     if not np.isfinite(first[oe, oh]):
         return path
     out = path.copy()
+    b = 0
     for t in range(steps):
         out[t] = xs[0][t, oe], xs[1][t, oh]
+        b += int(spend[t, oe, oh])
         if t < steps - 1:
-            oe, oh = int(arg_e[t, oe, oh]), int(arg_h[t, oe, oh])
+            oe, oh = int(arg_e[t, oe, oh, b]), int(arg_h[t, oe, oh, b])
     return out
 
 
 def refine_path(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
-                surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray
-                ) -> np.ndarray | None:
+                surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray,
+                budget: int | None = None) -> np.ndarray | None:
     """``path`` ((T, 2), one episode) improved in the band around it, round by round
     (:data:`SCHEDULE`, each around the last), or None where it ends before the time
     limit (it is kept as it is). ``rules(values, slope, slip, e, h)`` -> (reward,
-    terminates, usable) at points; ``coef``: (T, 4) the moves' price coefficients, None
-    for free moves."""
+    terminates, usable, cost) at points; ``coef``: (T, 4) the moves' price coefficients,
+    None for free moves; ``budget``: the cost steps the path may spend (None: no limit)."""
     if np.isnan(path).any():
         return None
     out = path.copy()
     for subdivisions, band in SCHEDULE:
         out = _band_dp(setup, lattice, rules, slope, slip, surf, coef, start, out,
-                       subdivisions, band)
+                       subdivisions, band, budget)
     return out
