@@ -576,7 +576,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
             h = fine.hook_height[box[2]:box[3] + 1]
             s = _with_run_rewards(setup, s, e, h, episodes.slope[k:k + 1, t],
                                   episodes.slip_ratio[k:k + 1, t])
-            # the box reachable from the start, its node indices counted from the box's
+            # the box reachable from the start, its node indices counted from the box's first
             box_clip = [None if c is None else (c[0] - first, c[1], c[2])
                         for c, first in zip(clips, (box[0], box[2]), strict=True)]
             corners, inside = _reachable_corners(s, box_clip, t)
