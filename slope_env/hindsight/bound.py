@@ -180,7 +180,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     steps = max((t.n_steps for t in trajectories), default=1)
     n_cells = (cells.eccentricity.size - 1) * (cells.hook_height.size - 1)
     per_episode = 8 * steps * (lattice.eccentricity.size * lattice.hook_height.size
-                               * (6 + (budget or 0)) + 2 * n_cells
+                               * (6 + (budget or 0)) + (3 + (budget or 0)) * n_cells
                                + (0 if same else 4 * cells.eccentricity.size
                                   * cells.hook_height.size))
     chunk = max(1, min(chunk, CHUNK_BYTES // per_episode))
