@@ -105,13 +105,13 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionRandomSoil-v0": 4.18,
     "SlopeTractionStable-v0": 6.78,
     # v1: 0.99 of the way from the untuned vehicle to the hindsight bound (the best return any
-    # controller can reach, slope_env.hindsight; suite totals 303.215 and 712.955, measured
-    # 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
+    # controller can reach, slope_env.hindsight; its lower value 303.215 and 713.071 in sum,
+    # measured 2026-12-20 by benchmarks/bench_bound.py); the greedy oracle stays below it on both.
     "SlopeTractionWide-v1": 2.92,
     "SlopeTractionStable-v1": 6.98,
     # the sequential experiments: 0.99 of the way from the untuned vehicle (-8.013) to the hindsight
-    # search's replayed lower value on the 100-episode suite (2.654 and 7.093 mean
-    # returns, measured 2026-12-20; docs/experiments.md)
+    # search's replayed lower value on the 100-episode suite (2.657 and 7.096 mean
+    # returns, benchmarks/bench_bound.py, measured 2026-12-20; docs/bound.md), rounded down
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
     "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
@@ -121,7 +121,7 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # 2026-12-20); the greedy oracle (4.159) and its dead-band variant (4.465) stay below.
     "SlopeTractionEnergy-v0": 4.60,
     # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
-    # 3.0266, upper 3.0272, untuned -8.054 mean returns, measured 2026-12-20)
+    # 3.0266, upper 3.0269, untuned -8.054 mean returns, benchmarks/bench_bound.py, 2026-12-20)
     "SlopeTractionHeldOutSoil-v0": 2.92,
 }
 
