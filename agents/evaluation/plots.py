@@ -164,9 +164,9 @@ def plot_aggregates(aggregates: dict[str, dict[str, dict[str, Any]]], folder: Pa
 
     names = [m for _, m in _AGG_METRICS]
     paths = []
-    for key, label, drop in (("normalized_score", "normalised score (untuned 0, oracle 1)", ()),
+    for key, label, drop in (("normalized_score", "normalised score (untuned 0, the bound 1)", ()),
                              ("gain_over_paper_rule", "gain over the paper's rule (paper's rule "
-                              "0, oracle 1)", ("untuned", "random"))):
+                              "0, the bound 1)", ("untuned", "random"))):
         aggs = {k: v for k, v in aggregates[key].items() if k not in drop}
         if not aggs:
             continue
@@ -197,7 +197,7 @@ def plot_performance_profiles(profiles: dict[str, Any], path: Path) -> Path:
             {k: np.asarray(v)[keep] for k, v in profiles["profiles"].items()}, tau[keep],
             performance_profile_cis={k: np.asarray(v)[:, keep]
                                      for k, v in profiles["cis"].items()}, ax=ax,
-            xlabel=r"normalised score $\tau$ (untuned 0, oracle 1)",
+            xlabel=r"normalised score $\tau$ (untuned 0, the bound 1)",
             ylabel=r"fraction of runs × blocks with score $> \tau$", labelsize="large",
             ticklabelsize="large")
         ax.set_title(f"Performance profiles, {title} (95 % stratified-bootstrap bands)",
