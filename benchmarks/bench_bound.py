@@ -3,7 +3,8 @@
 For each registered id, over the suite's episodes (seeds 1 000 000 + k, as
 ``evaluate.py`` scores them), measured in one run:
 
-* CPU seconds to bound them (record the trajectories, search, replay), and the ratio to
+* wall seconds to bound them in ``--workers`` processes (default: the CPUs), and the CPU
+  seconds of every process (record the trajectories, search, replay) with their ratio to
   the CPU seconds of running the same episodes once with a held mechanism in the env
   (the reference: the cost of scoring one controller; target: the 100-episode suite's
   bound in <= 60 s on a 2-core machine of this kind);
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import gymnasium as gym
@@ -32,6 +34,7 @@ import numpy as np
 import slope_env  # noqa: F401  (registers the ids)
 from slope_env.envs.registration import ENV_IDS
 from slope_env.hindsight import hindsight_bound
+from slope_env.hindsight.bound import bound_workers
 
 SUITE_SEED_BASE = 1_000_000
 
@@ -60,6 +63,9 @@ def main(argv=None) -> int:
     parser.add_argument("--env-kwargs", default="{}",
                         help="keywords for every id, as a JSON object (e.g. "
                              "'{\"eccentricity_rate\": 0.001667}')")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes sharing each id's episodes (default: "
+                             "slope_env.hindsight.bound.bound_workers, the CPUs)")
     parser.add_argument("--json", help="also write the results to this file")
     args = parser.parse_args(argv)
     try:
@@ -76,9 +82,12 @@ def main(argv=None) -> int:
         except (ValueError, TypeError) as exc:
             parser.exit(2, f"{env_id} with --env-kwargs {args.env_kwargs}: {exc}\n")
         ref, untuned = _hold(env_id, seeds, env_kwargs)
-        start = time.process_time()
-        bounds = hindsight_bound(env_id, seeds, env_kwargs)
-        cpu = time.process_time() - start
+        start, wall, before = time.process_time(), time.perf_counter(), os.times()
+        bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=args.workers)
+        after = os.times()  # the workers' CPU: reaped when their pool closed
+        wall = time.perf_counter() - wall
+        cpu = time.process_time() - start + (after.children_user - before.children_user
+                                             + after.children_system - before.children_system)
         lo = np.array([b.lower for b in bounds])
         up = np.array([b.upper for b in bounds])
         rel = (up - lo) / np.maximum(np.abs(lo), 1e-12)
@@ -86,7 +95,8 @@ def main(argv=None) -> int:
         # R_held) is uncertain by this much
         scale = (up - lo) / (lo - untuned)
         row = {"id": env_id, "env_kwargs": env_kwargs, "episodes": len(seeds),
-               "bound_cpu_s": round(cpu, 2),
+               "bound_cpu_s": round(cpu, 2), "bound_wall_s": round(wall, 2),
+               "workers": args.workers or bound_workers(len(seeds)),
                "hold_cpu_s": round(ref, 3), "ratio": round(cpu / ref, 1),
                "lower": float(lo.sum()), "upper": float(up.sum()),
                "gap": float((up - lo).sum()), "relative_gap_total": float(
@@ -94,7 +104,8 @@ def main(argv=None) -> int:
                "relative_gap_max_episode": float(rel.max()),
                "score_gap_max_episode": float(scale.max())}
         rows.append(row)
-        print(f"{env_id:28s} bound {cpu:7.1f} s CPU = {cpu / ref:6.1f} x one held run "
+        print(f"{env_id:28s} bound {wall:6.1f} s wall in {row['workers']} processes, "
+              f"{cpu:7.1f} s CPU = {cpu / ref:6.1f} x one held run "
               f"({ref:.2f} s) | lower {lo.sum():10.4f} upper {up.sum():10.4f} gap "
               f"{(up - lo).sum():.5f} (total {row['relative_gap_total']:.2e}, worst episode "
               f"{row['relative_gap_max_episode']:.2e}; of the score scale, worst "

@@ -54,6 +54,7 @@ ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipationNoMap-v0": 0.0005,  # the same task, the map not observed
     "SlopeTractionEstimation-v0": 0.008,
     "SlopeTractionEnergy-v0": 0.0005,
+    "SlopeTractionEnergy-v1": 0.004,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in

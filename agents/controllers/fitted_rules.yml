@@ -209,6 +209,96 @@ rules:
         settled_steps: 47691}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionEnergy-v1:
+    form: front_load_line
+    hook_height: 2.5
+    eccentricity_offset: [0.2970902407648833, -0.08261242365806482, 0.3109258188587833, -0.4785091110916827,
+      0.2801075886516721]
+    eccentricity_slope: [-0.37160768065009075, -0.013313741615959223]
+    fit:
+      seeds: [0, 767]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 196.829, mean_reward: 0.016913, share_below_f_W: 0.011736,
+        settled_steps: 47376}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 195.933, mean_reward: 0.016802, share_below_f_W: 0.003208,
+        settled_steps: 47384}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 195.298, mean_reward: 0.016711, share_below_f_W: 0.001034,
+        settled_steps: 47395}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 197.625, mean_reward: 0.017223, share_below_f_W: 0.025149,
+        settled_steps: 47397}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 196.814, mean_reward: 0.017153, share_below_f_W: 0.009684,
+        settled_steps: 47400}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 196.21, mean_reward: 0.017115, share_below_f_W: 0.004303,
+        settled_steps: 47407}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 198.451, mean_reward: 0.01709, share_below_f_W: 0.056878,
+        settled_steps: 47417}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 197.681, mean_reward: 0.017053, share_below_f_W: 0.027013,
+        settled_steps: 47421}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 197.189, mean_reward: 0.017035, share_below_f_W: 0.015224,
+        settled_steps: 47426}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 199.285, mean_reward: 0.016714, share_below_f_W: 0.113336,
+        settled_steps: 47434}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 198.637, mean_reward: 0.016693, share_below_f_W: 0.07266,
+        settled_steps: 47440}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 198.15, mean_reward: 0.016625, share_below_f_W: 0.047508,
+        settled_steps: 47445}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 200.082, mean_reward: 0.016431, share_below_f_W: 0.168774,
+        settled_steps: 47454}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 199.549, mean_reward: 0.016443, share_below_f_W: 0.131985,
+        settled_steps: 47460}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 199.131, mean_reward: 0.016438, share_below_f_W: 0.10568,
+        settled_steps: 47464}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 200.915, mean_reward: 0.015677, share_below_f_W: 0.227034,
+        settled_steps: 47473}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 200.506, mean_reward: 0.015645, share_below_f_W: 0.198732,
+        settled_steps: 47476}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 199.981, mean_reward: 0.015617, share_below_f_W: 0.163321,
+        settled_steps: 47477}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 201.797, mean_reward: 0.014693, share_below_f_W: 0.299587,
+        settled_steps: 47492}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 201.456, mean_reward: 0.014713, share_below_f_W: 0.274408,
+        settled_steps: 47495}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 201.06, mean_reward: 0.014762, share_below_f_W: 0.247121,
+        settled_steps: 47499}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 202.652, mean_reward: 0.014162, share_below_f_W: 0.404359,
+        settled_steps: 47537}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 202.324, mean_reward: 0.014117, share_below_f_W: 0.38241,
+        settled_steps: 47538}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 202.175, mean_reward: 0.014115, share_below_f_W: 0.371301,
+        settled_steps: 47541}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 203.432, mean_reward: 0.013993, share_below_f_W: 0.352497,
+        settled_steps: 47555}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 203.172, mean_reward: 0.014101, share_below_f_W: 0.343763,
+        settled_steps: 47556}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 203.02, mean_reward: 0.014164, share_below_f_W: 0.338716,
+        settled_steps: 47556}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 203.552, mean_reward: 0.012447, share_below_f_W: 0.573979,
+        settled_steps: 47561}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 203.393, mean_reward: 0.012441, share_below_f_W: 0.561267,
+        settled_steps: 47562}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 203.314, mean_reward: 0.012441, share_below_f_W: 0.555443,
+        settled_steps: 47562}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 203.263, mean_reward: 0.011404, share_below_f_W: 0.421402,
+        settled_steps: 47584}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 203.111, mean_reward: 0.011446, share_below_f_W: 0.412525,
+        settled_steps: 47585}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 202.961, mean_reward: 0.011465, share_below_f_W: 0.403883,
+        settled_steps: 47588}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 202.804, mean_reward: 0.010214, share_below_f_W: 0.368256,
+        settled_steps: 47638}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 202.597, mean_reward: 0.010266, share_below_f_W: 0.356593,
+        settled_steps: 47637}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 202.364, mean_reward: 0.010305, share_below_f_W: 0.342941,
+        settled_steps: 47638}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 202.18, mean_reward: 0.00916, share_below_f_W: 0.346059,
+        settled_steps: 47674}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 201.788, mean_reward: 0.009162, share_below_f_W: 0.322601,
+        settled_steps: 47675}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.15, mean_reward: 0.009337, share_below_f_W: 0.167432,
+        settled_steps: 47691}
+      episodes_per_round: 256
+      env_kwargs: {}
   SlopeTractionEstimation-v0:
     form: front_load_line
     hook_height: 15.0

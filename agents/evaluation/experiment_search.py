@@ -57,6 +57,8 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
     "drive_mu0.15_eta0.3": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
         "ballast_friction": 0.15, "efficiency": 0.3}), (4, 7)),
     "energy": ("SlopeTractionEnergy-v0", {}, (4, 7)),
+    # v1: the same drive, the mechanism on detents (the bound exact: docs/bound.md)
+    "energy_detents": ("SlopeTractionEnergy-v1", {}, (2, 7)),
     "drive_mu0.15_eta0.25": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
         "ballast_friction": 0.15, "efficiency": 0.25}), (4, 7)),
 }

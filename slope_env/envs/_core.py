@@ -12,7 +12,7 @@ Shared (one body for floats and arrays): :func:`reset_draws` (episode key, terra
 level, soil, mechanism), :func:`terrain_slope`, :func:`slip_level`,
 :func:`initial_mechanism`, :func:`outside_safety_box`, :func:`step_info` (the ``info``
 dict), :func:`last_state`. On arrays (their float versions in :mod:`._scalar_rules`):
-:func:`advance_knots`, :func:`snap_to_limits`, :func:`move_mechanism` (rate limit, range,
+:func:`advance_knots`, :func:`place_mechanism`, :func:`move_mechanism` (rate limit, range,
 float32 snap to the safety limits), :func:`next_slip` (the reflected OU / step
 processes), :func:`outcome` (reward, termination, ``info``), :func:`termination_reason`,
 :func:`exact_channels` (``exact=True``), :func:`clinometer` and :func:`slip_meter`
@@ -40,6 +40,7 @@ from ._setup import (
     SNAP_HOOK_HEIGHT,
     STEP_JUMP_PROB,
     Setup,
+    detent_position,
 )
 from .table.grid import CH, CH_UNCONSTRAINED, MODEL_CHANNELS
 from .table.task_optimum import hinge_penalty
@@ -48,7 +49,7 @@ __all__ = [
     "HEADER", "STREAMS", "S_PAIR", "S_METER", "S_JUMP", "S_LEVEL", "INFO_KEYS",
     "INFO_STR_KEYS", "CONSTRAINED_INFO_KEYS", "ResetDraws", "reset_draws", "terrain_slope",
     "slip_level", "initial_mechanism", "outside_safety_box", "step_info", "last_state",
-    "advance_knots", "snap_to_limits", "move_mechanism", "next_slip", "outcome",
+    "advance_knots", "place_mechanism", "move_mechanism", "next_slip", "outcome",
     "termination_reason", "exact_channels", "clinometer", "slip_meter", "move_energy",
     "terrain_ahead", "preview", "speed_readings", "ENERGY_INFO_KEYS",
 ]
@@ -143,7 +144,7 @@ class ResetDraws(NamedTuple):
     slip_ratio: Any
     slip_fixed: bool
     soil: Any  # pool member index (0 without a pool)
-    eccentricity: Any  # as drawn or asked for; the env places it with snap_to_limits
+    eccentricity: Any  # as drawn or asked for; the env places it with place_mechanism
     hook_height: Any
     slope: Any  # at position 0
 
@@ -227,11 +228,18 @@ def advance_knots(key, knot_k, knot_a, knot_b, u):
     return knot_k, knot_a, knot_b
 
 
-def snap_to_limits(setup: Setup, eccentricity, hook_height):
-    """(e, H) within :data:`SNAP_ECCENTRICITY` / :data:`SNAP_HOOK_HEIGHT` of a safety limit
-    placed exactly on it (only where the mechanism can leave the box): a set-point agent
-    commanding a limit through the float32 observation sits on it, at no cost."""
+def place_mechanism(setup: Setup, eccentricity, hook_height):
+    """Where the mechanism comes to rest at (e, H): within :data:`SNAP_ECCENTRICITY` /
+    :data:`SNAP_HOOK_HEIGHT` of a safety limit exactly on it (only where the mechanism can
+    leave the box: a set-point agent commanding a limit through the float32 observation
+    sits on it, at no cost); with ``mechanism_detents`` on the nearest detent
+    (:func:`~slope_env.envs._setup.detent_position`)."""
     s = setup
+    if s.mechanism_detents is not None:
+        (elo, ehi), (hlo, hhi), (pe, ph) = (s.eccentricity_range, s.hook_height_range,
+                                            s.mechanism_detents)
+        return detent_position(eccentricity, elo, ehi, pe), detent_position(hook_height, hlo,
+                                                                            hhi, ph)
     if not s.can_leave_box:
         return eccentricity, hook_height
     return (_snap(eccentricity, *s.safety_eccentricity_range, SNAP_ECCENTRICITY),
@@ -240,11 +248,11 @@ def snap_to_limits(setup: Setup, eccentricity, hook_height):
 
 def move_mechanism(setup: Setup, eccentricity, hook_height, a0, a1):
     """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
-    snapped to the safety limits (:func:`snap_to_limits`)."""
+    placed (:func:`place_mechanism`)."""
     s = setup
     e = _clip(eccentricity + a0 * s.eccentricity_rate, *s.eccentricity_range)
     h = _clip(hook_height + a1 * s.hook_height_rate, *s.hook_height_range)
-    return snap_to_limits(s, e, h)
+    return place_mechanism(s, e, h)
 
 
 def next_slip(setup: Setup, slip, z, key, step):

@@ -34,7 +34,7 @@ from ._setup import (
 )
 from .table.grid import CH, MODEL_CHANNELS
 
-__all__ = ["advance_knots", "snap_to_limits", "move_mechanism", "next_slip", "outcome",
+__all__ = ["advance_knots", "place_mechanism", "move_mechanism", "next_slip", "outcome",
            "termination_reason", "exact_channels", "clinometer", "slip_meter", "move_energy",
            "terrain_ahead", "preview", "speed_readings"]
 
@@ -66,10 +66,16 @@ def advance_knots(key: int, knot_k: int, knot_a: float, knot_b: float, u: float)
     return k_new, a, knot(key, k_new + 1)
 
 
-def snap_to_limits(setup: Setup, eccentricity: float, hook_height: float):
-    """(e, H) within :data:`SNAP_ECCENTRICITY` / :data:`SNAP_HOOK_HEIGHT` of a safety limit
-    placed exactly on it (only where the mechanism can leave the box)."""
+def place_mechanism(setup: Setup, eccentricity: float, hook_height: float):
+    """Where the mechanism comes to rest at (e, H): on a safety limit within the snap
+    tolerance (only where the mechanism can leave the box), or on the nearest detent
+    (``mechanism_detents``; the same expression as the array rules')."""
     s = setup
+    if s.mechanism_detents is not None:
+        (elo, ehi), (hlo, hhi), (pe, ph) = (s.eccentricity_range, s.hook_height_range,
+                                            s.mechanism_detents)
+        return (min(elo + round((eccentricity - elo) / pe) * pe, ehi),
+                min(hlo + round((hook_height - hlo) / ph) * ph, hhi))
     if not s.can_leave_box:
         return eccentricity, hook_height
     return (_snap(eccentricity, *s.safety_eccentricity_range, SNAP_ECCENTRICITY),
@@ -79,7 +85,7 @@ def snap_to_limits(setup: Setup, eccentricity: float, hook_height: float):
 def move_mechanism(setup: Setup, eccentricity: float, hook_height: float, a0: float,
                    a1: float):
     """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
-    snapped to the safety limits (:func:`snap_to_limits`)."""
+    placed (:func:`place_mechanism`)."""
     s = setup
     e = eccentricity + a0 * s.eccentricity_rate
     h = hook_height + a1 * s.hook_height_rate
@@ -87,9 +93,9 @@ def move_mechanism(setup: Setup, eccentricity: float, hook_height: float, a0: fl
     e = lo if e < lo else (hi if e > hi else e)
     lo, hi = s.hook_height_range
     h = lo if h < lo else (hi if h > hi else h)
-    if not s.can_leave_box:
+    if not s.can_leave_box and s.mechanism_detents is None:
         return e, h
-    return snap_to_limits(s, e, h)
+    return place_mechanism(s, e, h)
 
 
 def next_slip(setup: Setup, slip: float, z: float, key: int, step: int) -> float:

@@ -165,6 +165,9 @@ class Setup:
     #: The mechanism's drive (its moves cost energy, counted against the drawbar work), or
     #: ``None`` (moves are free and the reward is T_D / W).
     mechanism_drive: MechanismDrive | None = None
+    #: The mechanism's detent pitch (Δe [-], ΔH [cm]): it rests only at range low + k pitch
+    #: (:func:`detent_position`), or ``None`` (anywhere in its range).
+    mechanism_detents: tuple[float, float] | None = None
     #: Distances ahead of the vehicle [cm] at which the observation reads the terrain map.
     preview_distances: tuple[float, ...] = ()
     #: Std of the terrain map's error [rad].
@@ -521,6 +524,44 @@ def _drive(mechanism_drive: Any) -> MechanismDrive | None:
     return MechanismDrive(**dict(mechanism_drive))
 
 
+def detent_position(x, low: float, high: float, pitch: float):
+    """The detent nearest ``x`` (arrays or floats): low + k pitch, k = round((x − low) /
+    pitch) (half to even), at most ``high``. The hindsight search's detent lattice is
+    computed by the same expression, so its nodes are the positions bit for bit."""
+    k = np.round((np.asarray(x, dtype=np.float64) - low) / pitch)
+    return np.minimum(low + k * pitch, high)
+
+
+def _detents(mechanism_detents: Any, rates: tuple[float, float], ranges: tuple, can_leave: bool
+             ) -> tuple[float, float] | None:
+    """The detent pitch on each axis, checked: each rate and each range a whole number of
+    pitches, and a mechanism that cannot leave the safety box (a snap onto its limits would
+    put it between detents)."""
+    if mechanism_detents is None:
+        return None
+    try:
+        pitch = tuple(float(v) for v in mechanism_detents)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"mechanism_detents={mechanism_detents!r}: expected a (Δe, ΔH) pair "
+                         "of floats") from err
+    if len(pitch) != 2:
+        raise ValueError(f"mechanism_detents={mechanism_detents!r}: expected a (Δe, ΔH) pair "
+                         "of floats")
+    for name, p, rate, (lo, hi) in zip(("e", "H"), pitch, rates, ranges, strict=True):
+        if not (math.isfinite(p) and p > 0.0):
+            raise ValueError(f"mechanism_detents={mechanism_detents!r}: the {name} pitch must "
+                             "be a finite number > 0")
+        for what, span in (("rate", rate), ("range", hi - lo)):
+            w = span / p
+            if abs(w - round(w)) > 1e-9 * max(1.0, w) or round(w) < 1:
+                raise ValueError(f"mechanism_detents={mechanism_detents!r}: the {name} {what} "
+                                 f"{span!r} is not a whole number of pitches ({w!r})")
+    if can_leave:
+        raise ValueError("mechanism_detents needs a mechanism that cannot leave the safety "
+                         "box (a front-load task, or a range inside the box)")
+    return pitch[0], pitch[1]
+
+
 def _sensors(preview_distances: Any, preview_noise: Any, slip_sensor: Any,
              wheel_speed_noise: Any, ground_speed_noise: Any, slip_noise: float
              ) -> tuple[tuple[float, ...], float, str, float, float]:
@@ -629,7 +670,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                safety_penalty_slope: tuple[float, float] | None = None,
                terminate_on_infeasible: bool = True,
                front_load_penalty_slope: float | None = None,
-               mechanism_drive: Any = None,
+               mechanism_drive: Any = None, mechanism_detents: Any = None,
                preview_distances: Any = (), preview_noise: float = 0.0,
                slip_sensor: str = "meter", wheel_speed_noise: float = 0.0,
                ground_speed_noise: float = 0.0) -> Setup:
@@ -668,6 +709,9 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     # leave it without ending the episode (then T_D there is worth T_D - penalty).
     can_leave = can_leave_box(f_load, e_range, h_range, safety_e, safety_h)
     hinge = _hinge(safety_penalty_slope, values["safety_penalty"], can_leave)
+    detents = _detents(mechanism_detents, (values["eccentricity_rate"],
+                                           values["hook_height_rate"]), (e_range, h_range),
+                       can_leave)
     own_optimum = can_leave and not terminate
     penalty_n = values["safety_penalty"] * float(model.vehicle.weight)
     flat_of = TaskFlat(own_optimum, (e_range, h_range), penalty_n, directory, f_load,
@@ -692,7 +736,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
         front_load_fraction=f_load, cost_limit=limit, front_load_tolerance=tolerance,
         safety_penalty_slope=hinge, terminate_on_infeasible=stop_infeasible,
         task_optimum_values=None if task_values is None else task_values[..., :3].copy(),
-        front_load_penalty_slope=fl_hinge, mechanism_drive=drive,
+        front_load_penalty_slope=fl_hinge, mechanism_drive=drive, mechanism_detents=detents,
         preview_distances=previews, preview_noise=p_noise, slip_sensor=sensor,
         wheel_speed_noise=w_noise, ground_speed_noise=g_noise,
         **values,

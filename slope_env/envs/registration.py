@@ -78,6 +78,13 @@ ENV_IDS: dict[str, dict] = {
     # the search of docs/experiments.md).
     "SlopeTractionEnergy-v0": {**_HINGED, "mechanism_drive": {"ballast_friction": 0.15,
                                                               "efficiency": 0.3}},
+    # v1 of energy: the same drive, the ballast and the hook indexed on detents (1/120 of
+    # e: G in steps of 0.42 cm; 0.5 cm of H; two and seven per full-rate step). A command
+    # of less than half a detent leaves the mechanism where it is, and the hindsight bound
+    # is exact (every position the mechanism can take is a node of its search).
+    "SlopeTractionEnergy-v1": {**_HINGED, "mechanism_drive": {"ballast_friction": 0.15,
+                                                              "efficiency": 0.3},
+                               "mechanism_detents": (1.0 / 120.0, 0.5)},
     # generalisation: the random-soil task on a second pool of eight soils (pool seed 1),
     # drawn like the first; learners train on the first (pool seed 0, the training
     # keywords of agents.environments) and are scored on these.
@@ -88,7 +95,7 @@ ENV_IDS: dict[str, dict] = {
 EXPERIMENTS: dict[str, str] = {
     "anticipation": "SlopeTractionAnticipation-v0",
     "estimation": "SlopeTractionEstimation-v0",
-    "energy": "SlopeTractionEnergy-v0",
+    "energy": "SlopeTractionEnergy-v1",
     "generalisation": "SlopeTractionHeldOutSoil-v0",
 }
 
@@ -120,6 +127,11 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured
     # 2026-12-20); the greedy oracle (4.159) and its dead-band variant (4.465) stay below.
     "SlopeTractionEnergy-v0": 4.60,
+    # energy on detents: 0.99 of the way from the untuned vehicle (-6.418) to the exact bound
+    # (4.6588 mean return; python -m agents.evaluation.experiment_search --episodes 100
+    # --candidates energy_detents, measured 2026-12-21), rounded down; the greedy oracle
+    # (4.042) and its dead-band variant (4.391) stay below.
+    "SlopeTractionEnergy-v1": 4.54,
     # generalisation: 0.99 of the way to the hindsight bound on its held-out soils (lower
     # 3.0266, upper 3.0269, untuned -8.054 mean returns, benchmarks/bench_bound.py, 2026-12-20)
     "SlopeTractionHeldOutSoil-v0": 2.92,

@@ -22,7 +22,7 @@ from ._scalar_rules import (
     outcome,
     preview,
     slip_meter,
-    snap_to_limits,
+    place_mechanism,
     speed_readings,
     terrain_ahead,
 )
@@ -232,6 +232,7 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     | `terminate_on_infeasible` | `True` | end the episode where the vehicle cannot run |
     | `front_load_penalty_slope` | `None` | k: r − k · max(0, f W − W_f) / W (needs f) |
     | `mechanism_drive` | `None` | a `MechanismDrive` (or its fields): moves cost energy |
+    | `mechanism_detents` | `None` | (Δe, ΔH [cm]): the mechanism rests on detents only |
     | `preview_distances` | `()` | terrain-map readings this far ahead [cm] (≤ 16) |
     | `preview_noise` | 0.0 | std of the terrain map's error [rad] |
     | `slip_sensor` | `"meter"` | `"meter"` or `"speeds"` (wheel- and ground-speed readings) |
@@ -256,7 +257,8 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     beyond the box, and `terminate_on_infeasible=False`) and `SlopeTractionStable-v1`
     (the constrained task with the cost at W_f < f·W itself, `front_load_tolerance=0`,
     and `terminate_on_infeasible=False`); the experiments `SlopeTractionAnticipation-v0`,
-    `SlopeTractionEstimation-v0`, `SlopeTractionEnergy-v0`, `SlopeTractionHeldOutSoil-v0`
+    `SlopeTractionEstimation-v0`, `SlopeTractionEnergy-v1` (v0: the same drive without
+    detents), `SlopeTractionHeldOutSoil-v0`
     (`slope_env.EXPERIMENTS`, docs/experiments.md). In a spawned worker (Ray, TorchRL,
     `AsyncVectorEnv(context="spawn")`) use `"slope_env:SlopeTraction-v0"`, which
     imports the package before looking the id up.
@@ -363,7 +365,7 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             self._soil = d.soil
             s.pool.table(self._soil)
             self._offset = self._soil * s.pool.n_nodes
-        self.eccentricity, self.hook_height = snap_to_limits(s, d.eccentricity, d.hook_height)
+        self.eccentricity, self.hook_height = place_mechanism(s, d.eccentricity, d.hook_height)
         self.position = 0.0
         self.steps = 0
         self.slope = d.slope

@@ -27,7 +27,7 @@ from ._core import (
     preview,
     reset_draws,
     slip_meter,
-    snap_to_limits,
+    place_mechanism,
     speed_readings,
     terrain_ahead,
     terrain_slope,
@@ -332,7 +332,7 @@ class SlopeTractionVectorEnv(TaskAttributes, VectorEnv):
             s.pool.ensure(d.soil)
             self.soil_index[idx] = d.soil
             self._offset[idx] = d.soil * s.pool.n_nodes
-        self.eccentricity[idx], self.hook_height[idx] = snap_to_limits(
+        self.eccentricity[idx], self.hook_height[idx] = place_mechanism(
             s, d.eccentricity, d.hook_height)
         self.position[idx] = 0.0
         self.steps[idx] = 0

@@ -16,13 +16,17 @@ No controller's return on the episode can exceed ``upper``; ``lower`` is reached
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .dp import (
+    ROUNDING_MARGIN,
     Episodes,
     alive_cells,
     budget_of,
@@ -35,7 +39,7 @@ from .dp import (
     upper,
     upper_on_alive,
 )
-from .lattice import Lattice, make_lattice, node_lattice, subdivide
+from .lattice import Lattice, detent_lattice, make_lattice, node_lattice, subdivide
 from .trajectory import BoundError, Trajectory, make_episode_env, record_trajectories
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
@@ -134,7 +138,17 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
                 ) -> Lattice:
     """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate`);
     ``cells``: the upper side's (:func:`.lattice.make_lattice`), else the lower side's
-    (:func:`.lattice.node_lattice`)."""
+    (:func:`.lattice.node_lattice`; on a mechanism with detents
+    :func:`.lattice.detent_lattice`, whatever ``per_rate`` None or the detents' own)."""
+    detents = getattr(setup, "mechanism_detents", None)
+    if detents is not None and not cells:
+        rates = (setup.eccentricity_rate, setup.hook_height_rate)
+        own = tuple(int(round(r / p)) for r, p in zip(rates, detents, strict=True))
+        if per_rate is not None and tuple(per_rate) != own:
+            raise ValueError(f"per_rate={per_rate!r}: on a mechanism with detents the lower "
+                             f"search's nodes are the detents ({own} per rate)")
+        return detent_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
+                              rates, detents)
     if per_rate is None:
         per_rate = default_per_rate(setup, cells)
     args = (setup.grid, setup.eccentricity_range, setup.hook_height_range,
@@ -185,20 +199,30 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                                   * cells.hook_height.size))
     chunk = max(1, min(chunk, CHUNK_BYTES // per_episode))
     out: list[EpisodeBound] = []
+    on_detents = getattr(setup, "mechanism_detents", None) is not None
     for start in range(0, len(trajectories), chunk):
         part = trajectories[start:start + chunk]
         eps = episodes_of(setup, part)
         surf = surfaces(setup, lattice, eps)
-        low = lower(setup, lattice, eps, surf)
-        surf_cells = surf if same else surfaces(setup, cells, eps)
-        up = upper(setup, cells, eps, surf_cells)
-        # paths moved off the lattice: the better replay counts
+        exact = np.zeros(len(part), dtype=bool)
+        if on_detents and budget is None:
+            # every position is a node: the node search counting the better judgement at
+            # the feasibility edge bounds every path; where its path passes such a node the
+            # lower path is searched again, avoiding them
+            best_nodes = lower(setup, lattice, eps, surf, edges="best")
+            low = (best_nodes if not best_nodes.on_edge.any()
+                   else lower(setup, lattice, eps, surf))
+            exact = starts_on_nodes(lattice, eps)
+        else:
+            low = lower(setup, lattice, eps, surf)
+        # paths moved off the lattice: the better replay counts (on detents nothing lies
+        # between the nodes)
         moved: list[list[np.ndarray | None]] = []
         around = low.path
-        if setup.front_load_fraction is not None and budget is not None:
+        if not on_detents and setup.front_load_fraction is not None and budget is not None:
             around = track_constraint(setup, lattice, eps, surf, low.path)
             moved.append(list(around))
-        if refines(setup):
+        if not on_detents and refines(setup):
             moved.append(refined_paths(setup, lattice, eps, surf, around))
         best = []
         for k, traj in enumerate(part):
@@ -219,14 +243,14 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                 raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
                                  f"over the episode limit {budget}")
             best.append((ret, cost, actions))
-        value = up.value
-        if fine is not None:
-            # a path earning more than the replayed return passes only the cells where the
-            # coarse search allows that: search those on the finer lattice
-            rets = np.array([b[0] for b in best])
-            alive = alive_cells(setup, cells, eps, up, rets)
-            value = np.minimum(value, np.maximum(rets, upper_on_alive(
-                setup, cells, fine, factors, eps, surf_cells, up, alive)))
+        # on detents the node search is the best over every path: its value, with the
+        # rounding margin of each step, is the upper value
+        value = (best_nodes.value if exact.any() else low.value) + ROUNDING_MARGIN * np.array(
+            [t.n_steps for t in part])
+        if not exact.all():
+            value = np.where(exact, value, _relaxed_upper(
+                setup, cells, fine, factors, eps, surf if same else _on_subset(
+                    lattice, cells, surf), np.array([b[0] for b in best])))
         for k, (traj, (ret, cost, actions)) in enumerate(zip(part, best, strict=True)):
             if ret > value[k]:
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "
@@ -236,10 +260,91 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     return out
 
 
+def _relaxed_upper(setup: Any, cells: Lattice, fine: Lattice | None,
+                   factors: tuple[int, int], eps: Episodes, surf_cells: np.ndarray | None,
+                   returns: np.ndarray) -> np.ndarray:
+    """The upper value by the relaxation over ``cells`` (``surf_cells``: their node values,
+    None: computed here) and, with a ``fine`` lattice, its second search over the cells a
+    path earning more than the replayed ``returns`` can pass."""
+    if surf_cells is None:
+        surf_cells = surfaces(setup, cells, eps)
+    up = upper(setup, cells, eps, surf_cells)
+    value = up.value
+    if fine is not None:
+        alive = alive_cells(setup, cells, eps, up, returns)
+        value = np.minimum(value, np.maximum(returns, upper_on_alive(
+            setup, cells, fine, factors, eps, surf_cells, up, alive)))
+    return value
+
+
+def _on_subset(lattice: Lattice, cells: Lattice, surf: np.ndarray) -> np.ndarray | None:
+    """``surf`` (node values on ``lattice``) at the nodes of ``cells`` where those are
+    nodes of ``lattice`` too (a coarser lattice on the same lines: the same values, bit for
+    bit), else None."""
+    ie = np.flatnonzero(np.isin(lattice.eccentricity, cells.eccentricity))
+    ih = np.flatnonzero(np.isin(lattice.hook_height, cells.hook_height))
+    if len(ie) != len(cells.eccentricity) or len(ih) != len(cells.hook_height):
+        return None
+    return np.ascontiguousarray(surf[:, :, ie][:, :, :, ih])
+
+
+def starts_on_nodes(lattice: Lattice, eps: Episodes) -> np.ndarray:
+    """(n,) bool: episodes whose start is a node of ``lattice`` (on a mechanism with
+    detents, where the node search is exact: every position the mechanism can take is a
+    node)."""
+    return (np.isin(eps.start[:, 0], lattice.eccentricity)
+            & np.isin(eps.start[:, 1], lattice.hook_height))
+
+
+#: Episodes below which a share of the work is not worth a process of its own (a worker
+#: starts in about 3 s: the imports and the table from the cache).
+EPISODES_PER_WORKER = 8
+#: Overrides the number of processes the bound runs in (``1``: this process only).
+WORKERS_VARIABLE = "SLOPE_ENV_BOUND_WORKERS"
+
+
+def bound_workers(n_episodes: int) -> int:
+    """How many processes bound ``n_episodes`` episodes: ``$SLOPE_ENV_BOUND_WORKERS`` where
+    set, else the CPUs this process may run on; at most one per
+    :data:`EPISODES_PER_WORKER` episodes, at least one."""
+    raw = os.environ.get(WORKERS_VARIABLE, "").strip()
+    if raw:
+        try:
+            cpus = int(raw)
+        except ValueError:
+            cpus = 0
+        if cpus < 1:
+            raise ValueError(f"${WORKERS_VARIABLE}={raw!r}: expected a whole number >= 1")
+    else:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+            os.cpu_count() or 1)
+    return max(1, min(cpus, n_episodes // EPISODES_PER_WORKER))
+
+
+def _bound_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
+                per_rate: tuple[int, int] | None) -> list[EpisodeBound]:
+    """One process's share (:func:`hindsight_bound` with ``workers=1``)."""
+    return hindsight_bound(env_id, seeds, env_kwargs, per_rate, workers=1)
+
+
 def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
-                    per_rate: tuple[int, int] | None = None) -> list[EpisodeBound]:
+                    per_rate: tuple[int, int] | None = None, workers: int | None = None
+                    ) -> list[EpisodeBound]:
     """The hindsight bound of the episode of each seed of ``gymnasium.make(env_id,
-    **env_kwargs)`` (see the module docstring)."""
+    **env_kwargs)`` (see the module docstring). ``workers``: processes to share the
+    episodes (None: :func:`bound_workers`); each episode is searched on its own, so the
+    result is the same however they are shared."""
+    seeds = [int(s) for s in seeds]
+    n = bound_workers(len(seeds)) if workers is None else int(workers)
+    if n < 1:
+        raise ValueError(f"workers={workers!r}: expected a whole number >= 1 (or None)")
+    if n > 1 and len(seeds) > 1:
+        parts = [list(p) for p in np.array_split(np.array(seeds), min(n, len(seeds)))]
+        context = multiprocessing.get_context("spawn")  # no state of this process shared
+        with ProcessPoolExecutor(len(parts), mp_context=context) as pool:
+            done = pool.map(_bound_part, [env_id] * len(parts), parts,
+                            [env_kwargs] * len(parts), [per_rate] * len(parts))
+            return [b for part in done for b in part]
     env = make_episode_env(env_id, env_kwargs)
     try:
         setup_of(env)

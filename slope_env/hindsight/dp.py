@@ -143,10 +143,35 @@ def budget_of(setup: Any) -> int | None:
 class LowerResult:
     value: np.ndarray  # (n,) the search's own value of each episode
     path: np.ndarray  # (n, T, 2) node coordinates (e, H) per step (NaN after termination)
+    # (n,) whether the path passes a node whose feasibility is on the env's rounding edge
+    # (only with ``edges="best"``; "avoid" never goes there)
+    on_edge: np.ndarray | None = None
 
 
-def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> LowerResult:
-    """The best node path of each episode and its value (see the module docstring)."""
+def _edge_outcomes(setup: Any, vals: np.ndarray, slope, slip, e, h):
+    """At points on the feasibility edge (:func:`ambiguous`): the rules' (reward,
+    termination) were the env to judge the vehicle running there, and were it to judge it
+    stopped."""
+    run, stop = vals.copy(), vals.copy()
+    run[:, 3] = 1.0
+    run[:, 1:3] = np.maximum(np.abs(run[:, 1:3]), 1.0)
+    stop[:, 3] = 0.0
+    return (rules_at(setup, run, slope, slip, e, h)[:2],
+            rules_at(setup, stop, slope, slip, e, h)[:2])
+
+
+def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
+          edges: str = "avoid") -> LowerResult:
+    """The best node path of each episode and its value (see the module docstring).
+
+    ``edges``: at a node whose feasibility the env might judge either way
+    (:func:`ambiguous`), ``"avoid"`` never goes there (the path is a real controller's);
+    ``"best"`` (without a cost limit) counts the better of both judgements, so the value
+    bounds every node path, and ``on_edge`` says where the path passes such a node."""
+    if edges not in ("avoid", "best"):
+        raise ValueError(f"edges={edges!r}: 'avoid' or 'best'")
+    if edges == "best" and budget_of(setup) is not None:
+        raise ValueError("edges='best' needs a task without a cost limit")
     n, steps = episodes.slope.shape
     ne, nh = lattice.shape
     budget = budget_of(setup)
@@ -157,6 +182,7 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     q_all = np.empty((steps, n, ne, nh, nb))
     spend_all = np.empty((steps, n, ne, nh), dtype=np.int8)
     term_all = np.empty((steps, n, ne, nh), dtype=bool)
+    edge_all = np.zeros((steps, n, ne, nh), dtype=bool)
     cont = np.zeros(shape + (nb,))
     coef = move_coefficients(setup, episodes.slope)
     node_dists = (node_distance(lattice.eccentricity), node_distance(lattice.hook_height))
@@ -180,14 +206,27 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
         if budget is not None:  # a terminal step spends its cost too
             q = np.where(term[..., None], _with_budget(np.zeros_like(cont), spend) + ir, q)
         # a node on the knife edge of the vehicle's feasibility may round either way in the
-        # env: the lower path never goes there
-        q[ambiguous(vals).reshape(shape)] = -np.inf
+        # env: the lower path never goes there (or, "best", counts the better judgement)
+        amb = ambiguous(vals)
+        if edges == "avoid" or not amb.any():
+            q[amb.reshape(shape)] = -np.inf
+        else:
+            where = np.flatnonzero(amb)
+            qf = q.reshape(-1, nb)
+            fut = future.reshape(-1, nb)[where]
+            best = np.full(fut.shape, -np.inf)
+            for r_x, term_x in _edge_outcomes(setup, vals[where], slope[where], slip[where],
+                                              e_all[where], h_all[where]):
+                best = np.maximum(best, np.where(term_x[:, None], ir, r_x[:, None] + fut))
+            qf[where] = best
+            edge_all[t] |= amb.reshape(shape)
         q_all[t], spend_all[t], term_all[t] = q, spend, term
         cont = priced_window_max(q, lattice.node_reach,
                                  None if coef is None else coef[:, t], node_dists)
     # forward: the path the values say (net of each move's price)
     path = np.full((n, steps, 2), np.nan)
     value = np.empty(n)
+    on_edge = np.zeros(n, dtype=bool)
     re, rh = lattice.node_reach
     tol = 1e-12
     for k in range(n):
@@ -212,13 +251,14 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
             if total is None:
                 total = float(block[j])
             path[k, t] = at = lattice.eccentricity[i], lattice.hook_height[l]
-            if term_all[t, k, i, l]:
+            on_edge[k] |= edge_all[t, k, i, l]
+            if on_edge[k] or term_all[t, k, i, l]:
                 break
             b += int(spend_all[t, k, i, l]) if budget is not None else 0
             e_lo, e_hi = max(0, i - re), min(ne, i + re + 1)
             h_lo, h_hi = max(0, l - rh), min(nh, l + rh + 1)
         value[k] = total
-    return LowerResult(value, path)
+    return LowerResult(value, path, on_edge if edges == "best" else None)
 
 
 def _envelope_bound(a: np.ndarray, slack: np.ndarray, lam_lo: float, lam_hi: float

@@ -151,6 +151,28 @@ def node_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
     return Lattice(axes[0], axes[1], tuple(reach), tuple(reach), tuple(index), tuple(frac))
 
 
+def detent_lattice(grid: TableGrid, eccentricity_range: tuple[float, float],
+                   hook_height_range: tuple[float, float], rates: tuple[float, float],
+                   pitches: tuple[float, float]) -> Lattice:
+    """The lattice of a mechanism on detents (``mechanism_detents``): its nodes are the
+    detents, computed as the env places the mechanism (range low + k pitch,
+    :func:`slope_env.envs._setup.detent_position`), so they are its positions bit for bit,
+    and a node reaches the nodes within one rate. Every position the mechanism can take is
+    a node: a search over these nodes is exact."""
+    axes, reach, index, frac = [], [], [], []
+    for j, ((lo, hi), rate, pitch) in enumerate(zip((eccentricity_range, hook_height_range),
+                                                    rates, pitches, strict=True)):
+        count = int(round((hi - lo) / pitch))
+        nodes = np.minimum(lo + np.arange(count + 1) * pitch, hi)
+        table = grid.nodes(2 + j)
+        cell = np.clip(np.searchsorted(table, nodes, side="right") - 1, 0, len(table) - 2)
+        axes.append(nodes)
+        reach.append(int(round(rate / pitch)))
+        index.append(cell.astype(np.intp))
+        frac.append((nodes - table[cell]) / (table[cell + 1] - table[cell]))
+    return Lattice(axes[0], axes[1], tuple(reach), tuple(reach), tuple(index), tuple(frac))
+
+
 def subdivide(grid: TableGrid, lattice: Lattice, factors: tuple[int, int],
               rates: tuple[float, float], slack: tuple[float, float] = (0.0, 0.0)) -> Lattice:
     """The upper side's ``lattice`` with every cell split into ``factors[0]`` x
@@ -212,19 +234,26 @@ def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.
     return out
 
 
+#: Steps of a block of :func:`node_values` (its temporaries: two such blocks of the result).
+NODE_BLOCK = 8
+
+
 def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = None
                 ) -> np.ndarray:
     """The reduced tables (``reduce_table``) at every lattice node:
     ``(K, n_e, n_H, channels)`` (written into ``out`` if given): linear along H, then
-    along e, one e node at a time (no temporary of the result's size)."""
+    along e, :data:`NODE_BLOCK` steps at a time (temporaries of a block's size, memory
+    read in order: the fancy index's result is made contiguous first)."""
     i, f = lattice.table_index[1], lattice.table_fraction[1][:, None]
-    along_h = reduced[:, :, i] * (1.0 - f) + reduced[:, :, i + 1] * f  # (K, n_e_table, n_H, c)
+    along_h = np.ascontiguousarray(reduced[:, :, i] * (1.0 - f) + reduced[:, :, i + 1] * f)
+    cells = lattice.table_index[0]
+    w = lattice.table_fraction[0][None, :, None, None]
     if out is None:
-        out = np.empty((reduced.shape[0], len(lattice.table_index[0])) + along_h.shape[2:])
-    for node, (cell, w) in enumerate(zip(lattice.table_index[0], lattice.table_fraction[0],
-                                         strict=True)):
-        np.multiply(along_h[:, cell], 1.0 - w, out=out[:, node])
-        out[:, node] += w * along_h[:, cell + 1]
+        out = np.empty((reduced.shape[0], len(cells)) + along_h.shape[2:])
+    for k in range(0, reduced.shape[0], NODE_BLOCK):
+        part, o = along_h[k:k + NODE_BLOCK], out[k:k + NODE_BLOCK]
+        np.multiply(part[:, cells], 1.0 - w, out=o)
+        o += w * part[:, cells + 1]
     return out
 
 

@@ -31,8 +31,8 @@ from slope_env.envs.table.cache import (
     write_arrays,
 )
 
-from .bound import EpisodeBound, bound_trajectories, setup_of
-from .trajectory import BoundError, make_episode_env, record_trajectories
+from .bound import EpisodeBound, hindsight_bound, setup_of
+from .trajectory import BoundError, make_episode_env
 
 log = logging.getLogger("slope_env.hindsight")
 
@@ -86,9 +86,11 @@ def _replays(env: Any, bounds: Sequence[EpisodeBound]) -> bool:
 
 
 def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
-                directory: Path | None = None) -> list[EpisodeBound]:
+                directory: Path | None = None, workers: int | None = None
+                ) -> list[EpisodeBound]:
     """:func:`.bound.hindsight_bound` of the episodes of ``seeds``, from the cache when a
-    verified file is there (see the module docstring), else computed and stored."""
+    verified file is there (see the module docstring), else computed (in ``workers``
+    processes: :func:`.bound.hindsight_bound`) and stored."""
     env_kwargs = dict(env_kwargs or {})
     env = make_episode_env(env_id, env_kwargs)
     try:
@@ -109,7 +111,7 @@ def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | 
         horizon = env.spec.max_episode_steps if env.spec is not None else None
         if horizon is None:
             raise BoundError(f"{env_id}: the hindsight bound needs an episode time limit")
-        bounds = bound_trajectories(env, record_trajectories(env, seeds))
+        bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=workers)
         try:
             folder.mkdir(parents=True, exist_ok=True)
             write_arrays(path, _to_arrays(bounds, horizon), {"description": description})

@@ -53,13 +53,14 @@ def test_bad_bands_are_refused(env, bands):
 
 def test_on_the_energy_experiment_a_dead_band_beats_the_greedy_chase():
     """Moves cost energy there: the greedy oracle, which chases the optimum of every
-    reading, returns less than the same oracle holding while its target is within a quarter
-    of a rate (training seeds)."""
+    reading, returns less than the same oracle holding while its target is within half a
+    rate (training seeds; on the id's detents a command under half a detent, an eighth of
+    the e rate, holds already)."""
     seeds = MARGIN_SEEDS[:8]
     pool = EnvPool(ENERGY, len(seeds))
     try:
         chase, held = (sum(float(e.rewards.sum()) for e in pool.run(
-            dead_band_oracle(pool.envs[0], band), seeds)) for band in (0.0, 0.25))
+            dead_band_oracle(pool.envs[0], band), seeds)) for band in (0.0, 0.5))
     finally:
         pool.close()
     assert held > chase + 0.5, (held, chase)

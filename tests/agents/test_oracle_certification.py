@@ -33,8 +33,10 @@ REGRET_TOL = 0.001
 #: the table's interpolation.
 SETTLED_MARGIN_SLACK = 0.002
 SETPOINT_BASELINES = ("greedy_oracle", "paper_rule", "untuned")
-#: The keywords by which an experiment takes the per-step optimum away from the oracle.
-LATE_OR_MISLED = {"eccentricity_rate", "hook_height_rate", "slip_sensor", "clinometer_noise"}
+#: The keywords by which an experiment takes the per-step optimum away from the oracle (on
+#: detents its target is rounded to the nearest one, which may lie below f W).
+LATE_OR_MISLED = {"eccentricity_rate", "hook_height_rate", "slip_sensor", "clinometer_noise",
+                  "mechanism_detents"}
 PER_STEP_IDS = [i for i, kwargs in ENV_IDS.items() if not LATE_OR_MISLED & set(kwargs)]
 
 
@@ -46,7 +48,8 @@ def _per_step(env_id: str) -> None:
 
 def test_the_experiments_take_the_per_step_optimum_away():
     late = {i for i in ENV_IDS if i not in PER_STEP_IDS}
-    assert {"SlopeTractionAnticipation-v0", "SlopeTractionEstimation-v0"} <= late
+    assert {"SlopeTractionAnticipation-v0", "SlopeTractionEstimation-v0",
+            "SlopeTractionEnergy-v1"} <= late
     assert "SlopeTractionStable-v1" in PER_STEP_IDS
 
 

@@ -63,11 +63,13 @@ def test_the_replayed_actions_return_exactly_the_lower_value(bounded):
 def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_score_scale(bounded, request):
     """The gap against the normalised score's own scale, lower − (the held mechanism's
     return): a score against this bound is uncertain by less than 1e-3. Not yet where moves
-    cost energy (a ``mechanism_drive``): the upper side lets a cell chain drift one cell a
-    step for free (docs/bound.md, "The mechanism drive"), 6e-2 of the score scale at worst
-    on the suite; strict, so closing the gap makes this test say so."""
+    cost energy (a ``mechanism_drive``) on a mechanism that can rest anywhere: the upper
+    side lets a cell chain drift one cell a step for free (docs/bound.md, "The mechanism
+    drive"), 6e-2 of the score scale at worst on the suite; strict, so closing the gap
+    makes this test say so. On detents (``mechanism_detents``) the search is exact."""
     env_id, bounds = bounded
-    if ENV_IDS[env_id].get("mechanism_drive") is not None:
+    kwargs = ENV_IDS[env_id]
+    if kwargs.get("mechanism_drive") is not None and kwargs.get("mechanism_detents") is None:
         request.applymarker(pytest.mark.xfail(
             strict=True, reason="the upper side prices moves between touching cells at 0"))
     for b in bounds:
@@ -161,3 +163,31 @@ def test_the_replay_respects_the_rate_limit():
     _, _, actions = replay(env, SEEDS[0], path)
     assert actions.shape == (200, 2) and actions[0, 0] == 1.0 and actions[1, 0] == 1.0
     env.close()
+
+
+def test_the_bound_in_two_processes_is_the_bound_in_one():
+    """Each episode is searched on its own: sharing the episodes between spawned processes
+    changes no number (nor their order)."""
+    seeds, kwargs = [1_000_000 + k for k in range(4)], {"max_episode_steps": 30}
+    one = hindsight_bound("SlopeTractionStable-v1", seeds, kwargs, workers=1)
+    two = hindsight_bound("SlopeTractionStable-v1", seeds, kwargs, workers=2)
+    assert [b.seed for b in two] == seeds
+    for a, b in zip(one, two, strict=True):
+        assert (a.lower, a.upper, a.lower_cost) == (b.lower, b.upper, b.lower_cost)
+        np.testing.assert_array_equal(a.actions, b.actions)
+
+
+def test_the_number_of_processes_follows_the_episodes_and_the_variable(monkeypatch):
+    from slope_env.hindsight.bound import EPISODES_PER_WORKER, WORKERS_VARIABLE, bound_workers
+
+    monkeypatch.setenv(WORKERS_VARIABLE, "3")
+    assert bound_workers(100) == 3
+    assert bound_workers(EPISODES_PER_WORKER - 1) == 1  # too few to share
+    monkeypatch.setenv(WORKERS_VARIABLE, "1")
+    assert bound_workers(100) == 1
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv(WORKERS_VARIABLE, bad)
+        with pytest.raises(ValueError, match=WORKERS_VARIABLE):
+            bound_workers(100)
+    with pytest.raises(ValueError, match="workers=0"):
+        hindsight_bound("SlopeTraction-v0", [1_000_000], workers=0)

@@ -83,6 +83,8 @@ SlopeTractionAnticipationNoMap-v0:
   <<: *experiment
 SlopeTractionEnergy-v0:
   <<: *experiment
+SlopeTractionEnergy-v1:
+  <<: *experiment
 # generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
 SlopeTractionHeldOutSoil-v0:
   <<: *random_soil
