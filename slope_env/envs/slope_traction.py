@@ -20,9 +20,9 @@ from ._scalar_rules import (
     move_mechanism,
     next_slip,
     outcome,
+    place_mechanism,
     preview,
     slip_meter,
-    place_mechanism,
     speed_readings,
     terrain_ahead,
 )
