@@ -281,11 +281,18 @@ def _on_subset(lattice: Lattice, cells: Lattice, surf: np.ndarray) -> np.ndarray
     """``surf`` (node values on ``lattice``) at the nodes of ``cells`` where those are
     nodes of ``lattice`` too (a coarser lattice on the same lines: the same values, bit for
     bit), else None."""
-    ie = np.flatnonzero(np.isin(lattice.eccentricity, cells.eccentricity))
-    ih = np.flatnonzero(np.isin(lattice.hook_height, cells.hook_height))
-    if len(ie) != len(cells.eccentricity) or len(ih) != len(cells.hook_height):
-        return None
-    return np.ascontiguousarray(surf[:, :, ie][:, :, :, ih])
+    index = []
+    for fine, coarse in ((lattice.eccentricity, cells.eccentricity),
+                         (lattice.hook_height, cells.hook_height)):
+        i = np.flatnonzero(np.isin(fine, coarse))
+        if len(i) != len(coarse):
+            return None
+        stride = np.unique(np.diff(i))
+        # every k-th node from the first: a view, else a copy
+        index.append(slice(i[0], i[-1] + 1, int(stride[0])) if len(stride) == 1 else i)
+    if isinstance(index[0], slice) and isinstance(index[1], slice):
+        return surf[:, :, index[0], index[1]]
+    return surf[:, :, index[0]][:, :, :, index[1]]
 
 
 def starts_on_nodes(lattice: Lattice, eps: Episodes) -> np.ndarray:
