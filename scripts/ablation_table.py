@@ -24,13 +24,14 @@ def main(folder: str) -> None:
         rows.append((report_file.parent.name.removeprefix("eval_"), report["env_id"],
                      gain["iqm"], gain["iqm_ci95"], per_run, cost,
                      agents["greedy_oracle"]["gain_over_paper_rule"],
+                     agents["reachable_greedy"]["gain_over_paper_rule"],
                      agents["fitted_rule"]["gain_over_paper_rule"]))
     print("| variant | id | PPO IQM gain [95 % CI] | per seed | PPO mean cost / episode "
-          "| greedy_oracle | fitted_rule |")
-    print("|---|---|---:|---|---:|---:|---:|")
-    for name, env_id, iqm, (lo, hi), per_run, cost, oracle, rule in rows:
+          "| greedy_oracle | reachable_greedy | fitted_rule |")
+    print("|---|---|---:|---|---:|---:|---:|---:|")
+    for name, env_id, iqm, (lo, hi), per_run, cost, oracle, reach, rule in rows:
         print(f"| {name} | `{env_id}` | {iqm:.3f} [{lo:.3f}, {hi:.3f}] | {per_run} | "
-              f"{cost:.1f} | {oracle:.3f} | {rule:.3f} |")
+              f"{cost:.1f} | {oracle:.3f} | {reach:.3f} | {rule:.3f} |")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,10 @@ name                    target
                         front-load-constrained task (W_f >= f W) it keeps a front-load
                         margin :data:`ORACLE_FRONT_LOAD_MARGIN`
 ``paper_rule``          the paper's recommendation e = 1/6, H = 35 cm (the safety-box corner)
+``reachable_greedy``    the best next (e, H) the rate limits reach in one step: the task's
+                        per-step reward on the episode's table at the oracle's terrain
+                        slope and the measured slip, over a grid of the reachable box
+                        (the one-step, gamma-0 optimum of what the oracle knows)
 ``fitted_rule``         a closed-form rule of the observation alone, its constants fitted
                         offline on the id's training distribution
                         (:mod:`agents.controllers.fitted_rule`)
@@ -288,6 +292,98 @@ class OracleAgent(SetpointAgent):
         return np.minimum(e, e_start)
 
 
+class ReachableGreedyAgent(OracleAgent):
+    """The best next mechanism the actuators reach in one step, for the step's own reward.
+
+    Where the oracle steers towards the task's optimum of the slope it stands on (as if
+    both axes could get there), this agent picks, among the (e, H) within one step of the
+    current setting (``|Δe| <= eccentricity_rate``, ``|ΔH| <= hook_height_rate``, inside
+    the mechanism's range), the one whose reward on the episode's table is highest at the
+    oracle's terrain slope and the measured slip: the reward rule of the env itself
+    (:func:`slope_env.envs._core.outcome`: T_D / W, the front-load hinge or cost, the
+    infeasible reward; less the move's energy where a drive prices it). With a slow axis
+    this sets the fast one for where the slow one *is*. It is the per-step (gamma 0)
+    optimum of the oracle's information, up to the candidate grid.
+
+    Candidates per row: a ``grid`` x ``grid`` lattice over the reachable box (its corners
+    included), the oracle's target clipped to the box, and on each of the lattice's H
+    columns the e where W_f = (f + margin) W (the oracle's Newton steps), clipped to the
+    box. The front-load rule is scored with the oracle's margin (the limit raised by
+    ``front_load_margin`` W, against the clinometer's noise).
+    """
+
+    name = "reachable_greedy"
+
+    def __init__(self, env: gym.Env, front_load_margin: float | None = None, grid: int = 9):
+        super().__init__(env, front_load_margin)
+        from dataclasses import replace
+
+        if int(grid) < 2:
+            raise ValueError(f"grid={grid!r}: needs at least 2 points per axis")
+        self.grid = int(grid)
+        setup = self.env.setup
+        # the reward rule scored with the margin: the front-load limit raised by it
+        self.scoring_setup = (setup if self.front_load_fraction is None else replace(
+            setup, front_load_tolerance=setup.front_load_tolerance - self.front_load_margin))
+
+    def candidates(self, env: Any, obs: np.ndarray, beta: np.ndarray, slip: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(e, H) candidates per row, arrays ``(rows, k)``, all within one step."""
+        e0, h0 = obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT]
+        e_lo = np.maximum(e0 - self.eccentricity_rate, self.eccentricity_range[0])
+        e_hi = np.minimum(e0 + self.eccentricity_rate, self.eccentricity_range[1])
+        h_lo = np.maximum(h0 - self.hook_height_rate, self.hook_height_range[0])
+        h_hi = np.minimum(h0 + self.hook_height_rate, self.hook_height_range[1])
+        u = np.linspace(0.0, 1.0, self.grid)
+        e_axis = e_lo[:, None] + (e_hi - e_lo)[:, None] * u[None, :]
+        h_axis = h_lo[:, None] + (h_hi - h_lo)[:, None] * u[None, :]
+        e_c = [np.repeat(e_axis, self.grid, axis=1)]
+        h_c = [np.tile(h_axis, (1, self.grid))]
+        e_t, h_t = OracleAgent._targets_on(self, env, obs)
+        e_c.append(np.clip(e_t, e_lo, e_hi)[:, None])
+        h_c.append(np.clip(h_t, h_lo, h_hi)[:, None])
+        if self.front_load_fraction is not None:
+            n = obs.shape[0]
+            rows = np.repeat(np.arange(n), self.grid)
+            h_col = h_axis.ravel()
+            e_line = self.eccentricity_at_front_load(
+                beta[rows], slip[rows], h_col,
+                (self.front_load_fraction + self.front_load_margin) * self.weight,
+                np.full(h_col.shape, self.eccentricity_range[1]), table=env.table)
+            e_c.append(np.clip(e_line, e_lo[rows], e_hi[rows]).reshape(n, self.grid))
+            h_c.append(h_axis)
+        return np.concatenate(e_c, axis=1), np.concatenate(h_c, axis=1)
+
+    def rewards(self, env: Any, obs: np.ndarray, beta: np.ndarray, slip: np.ndarray,
+                e: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """The step's reward (rows, k) at candidates (e, H) of shape (rows, k), on ``env``'s
+        table at terrain slope ``beta`` and slip ``slip`` (rows), the move's energy taken
+        off where a drive prices it."""
+        from slope_env.envs._core import move_energy, outcome
+
+        k = e.shape[1]
+        b, i = np.repeat(beta, k), np.repeat(slip, k)
+        v = env.table.interpolator.batch(b, i, e.ravel(), h.ravel())
+        s = self.scoring_setup
+        extra = s.interpolator.flat.shape[1] - v.shape[0]
+        if extra > 0:  # the task's info-only channels (the unconstrained optimum): unread
+            v = np.vstack([v, np.full((extra, v.shape[1]), np.nan)])
+        reward = outcome(s, v, b, i, e.ravel(), h.ravel())[0]
+        if s.mechanism_drive is not None:
+            d_e = e - obs[:, OBS_ECCENTRICITY, None]
+            d_h = h - obs[:, OBS_HOOK_HEIGHT, None]
+            reward = reward - move_energy(s, b, d_e.ravel(), d_h.ravel()) / (
+                s.weight * s.wheel_distance)
+        return reward.reshape(e.shape)
+
+    def _targets_on(self, env: Any, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        beta, slip = self.terrain_slope(obs, env.table), measured_slip(env, obs)
+        e, h = self.candidates(env, obs, beta, slip)
+        best = np.argmax(self.rewards(env, obs, beta, slip, e, h), axis=1)
+        rows = np.arange(obs.shape[0])
+        return e[rows, best], h[rows, best]
+
+
 class FrontLoadTrackerAgent(SetpointAgent):
     """A constraint-tracking heuristic: hold the hook at its lowest (H = 0) and set e where
     rigid-body statics (eq (7) without sinkage pitch, rolling resistance or drawbar pull)
@@ -385,6 +481,7 @@ class RandomAgent(BaselineAgent):
 BASELINES: dict[str, type[BaselineAgent]] = {
     "greedy_oracle": OracleAgent,
     "paper_rule": PaperRuleAgent,
+    "reachable_greedy": ReachableGreedyAgent,
     "fitted_rule": FittedRuleAgent,
     "untuned": UntunedAgent,
     "front_load_tracker": FrontLoadTrackerAgent,
@@ -393,8 +490,9 @@ BASELINES: dict[str, type[BaselineAgent]] = {
 
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0) -> BaselineAgent:
-    """Build a baseline by name (a key of :data:`BASELINES`: ``greedy_oracle``, ``paper_rule``,
-    ``fitted_rule``, ``untuned``, ``front_load_tracker``, ``random``)."""
+    """Build a baseline by name (a key of :data:`BASELINES`: ``greedy_oracle``,
+    ``reachable_greedy``, ``paper_rule``, ``fitted_rule``, ``untuned``,
+    ``front_load_tracker``, ``random``)."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; choose from {sorted(BASELINES)}")
     cls = BASELINES[name]

@@ -2,11 +2,12 @@
 
 For each candidate task (an id and keywords), on the first ``n`` seeded suite episodes:
 the hindsight search's lower value (the return of a replayed action sequence: a controller
-that knows the route reaches it), and the returns of ``greedy_oracle``, ``paper_rule`` and
-``untuned``. The gain of a controller is (R − R_paper) / (R_lower − R_paper): 1 at the
-lower value, 0 at the paper's rule. A candidate discriminates when the greedy oracle's
-gain is well below 1 (a learner has room to beat it) and the lower value well above the
-paper's rule (there is something to learn).
+that knows the route reaches it), and the returns of ``greedy_oracle``, ``reachable_greedy``
+(the best next step the rates reach), ``fitted_rule``, ``paper_rule`` and ``untuned``. The
+gain of a controller is (R − R_paper) / (R_lower − R_paper): 1 at the lower value, 0 at the
+paper's rule. A candidate discriminates when the per-step baselines' gains are well below 1
+(a learner has room to beat them) and the lower value well above the paper's rule (there
+is something to learn).
 
     python -m agents.evaluation.experiment_search --episodes 20 \
         --output docs/experiments/search.json
@@ -81,7 +82,8 @@ def fit_margin(env_id: str) -> tuple[float, dict[str, float]]:
     return max(totals, key=totals.get), {str(m): round(v, 4) for m, v in totals.items()}
 
 
-BASELINE_NAMES = ("greedy_oracle", "fitted_rule", "paper_rule", "untuned")
+BASELINE_NAMES = ("greedy_oracle", "reachable_greedy", "fitted_rule", "paper_rule",
+                  "untuned")
 
 #: the dead bands the greedy oracle's is chosen from where moves cost energy, as fractions
 #: of each axis's rate (per step)

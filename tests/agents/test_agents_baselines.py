@@ -161,8 +161,8 @@ def _obs_on_terrain(env, beta, slip, e, h):
 def test_every_baseline_is_known_by_name(stable_env):
     from agents.controllers.baselines import BASELINES
 
-    assert {"greedy_oracle", "paper_rule", "untuned", "front_load_tracker",
-            "random"} <= set(BASELINES)
+    assert {"greedy_oracle", "reachable_greedy", "paper_rule", "untuned",
+            "front_load_tracker", "random"} <= set(BASELINES)
     for name in BASELINES:
         actions, _ = make_baseline(name, stable_env).predict(np.zeros((3, 4)))
         assert actions.shape == (3, 2) and np.all(np.abs(actions) <= 1)
@@ -272,3 +272,40 @@ def test_random_soil_oracle_steers_each_episode_on_its_own_soil():
         assert {r.soil_index for r in oracle.row_envs} == {soil_a, soil_b}
     finally:
         pool.close()
+
+
+def test_reachable_greedy_takes_the_best_reachable_step_and_the_env_pays_what_it_scores():
+    """On the slow-ballast task: the agent's pick is within one step of the mechanism and
+    scores at least the greedy oracle's next (e, H) on the same table at the same readings;
+    and at the true slope and slip its score is the reward the env pays (its reward rule is
+    the env's)."""
+    from agents.controllers.baselines import ReachableGreedyAgent
+
+    env = gym.make("SlopeTractionAnticipation-v0")
+    base = env.unwrapped
+    agent = ReachableGreedyAgent(env, front_load_margin=0.0)
+    oracle = OracleAgent(env, front_load_margin=0.0)
+    rates = np.array([base.eccentricity_rate, base.hook_height_rate])
+    lo = np.array([base.eccentricity_range[0], base.hook_height_range[0]])
+    hi = np.array([base.eccentricity_range[1], base.hook_height_range[1]])
+    obs, _ = env.reset(seed=123)
+    wins = 0
+    for _ in range(120):
+        row = np.asarray(obs, dtype=np.float64)[None, :]
+        beta, slip = agent.terrain_slope(row), row[:, 1]
+        picks = [np.clip(row[0, 2:4] + a.predict(obs)[0] * rates, lo, hi)
+                 for a in (agent, oracle)]
+        scored = [float(agent.rewards(base, row, beta, slip, np.array([[p[0]]]),
+                                      np.array([[p[1]]]))[0, 0]) for p in picks]
+        assert np.all(np.abs(picks[0] - row[0, 2:4]) <= rates * (1 + 1e-6))
+        assert scored[0] >= scored[1] - 1e-7
+        wins += scored[0] > scored[1] + 1e-6
+        true = float(agent.rewards(base, row, np.array([base.slope]),
+                                   np.array([base.slip_ratio]), np.array([[picks[0][0]]]),
+                                   np.array([[picks[0][1]]]))[0, 0])
+        obs, reward, terminated, truncated, _ = env.step(agent.predict(obs)[0])
+        assert abs(reward - true) < 1e-6
+        if terminated or truncated:
+            break
+    assert wins > 0  # the ballast is slow: the oracle's next step is not the best one
+    env.close()

@@ -2,8 +2,8 @@
 
 Lower side: the search's action sequence, replayed in a fresh env from the episode's seed,
 returns exactly ``lower`` within the cost limit. Upper side: no controller we can build —
-held, random, greedy on the table, the paper's rule — returns more than ``upper``; and the
-gap between the two is under 1e-3 of the return.
+held, random, greedy on the table, the best reachable step, the paper's rule — returns more
+than ``upper``; and the gap between the two is under 1e-3 of the return.
 """
 
 from __future__ import annotations
@@ -84,6 +84,15 @@ def _greedy_on_table(t, obs, env):
                      (float(h_opt) - obs[3]) / base.hook_height_rate])
 
 
+def _reachable_greedy(t, obs, env):
+    """The best reachable next (e, H) for the step's reward (``reachable_greedy``)."""
+    from agents.controllers.baselines import ReachableGreedyAgent
+
+    if t == 0:
+        _reachable_greedy.agent = ReachableGreedyAgent(env)
+    return _reachable_greedy.agent.predict(obs)[0]
+
+
 def _paper_rule(t, obs, env):
     """e = 1/6 and H = 35 cm (the paper's optimum design), within the mechanism's range."""
     base = env.unwrapped
@@ -92,9 +101,9 @@ def _paper_rule(t, obs, env):
                      (35.0 - obs[3]) / base.hook_height_rate])
 
 
-@pytest.mark.parametrize("policy", [_greedy_on_table, _paper_rule,
+@pytest.mark.parametrize("policy", [_greedy_on_table, _reachable_greedy, _paper_rule,
                                     lambda t, obs, env: np.zeros(2)],
-                         ids=["greedy", "paper_rule", "hold"])
+                         ids=["greedy", "reachable_greedy", "paper_rule", "hold"])
 def test_no_controller_returns_more_than_the_upper_value(bounded, policy):
     env_id, bounds = bounded
     limit = gym.spec(env_id).kwargs.get("cost_limit")
