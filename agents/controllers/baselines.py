@@ -56,8 +56,18 @@ ORACLE_FRONT_LOAD_MARGIN = 0.002
 ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 0.0005,
     "SlopeTractionAnticipationNoMap-v0": 0.0005,  # the same task, the map not observed
+    "SlopeTractionAnticipation-v1": 0.001,
+    "SlopeTractionAnticipationNoMap-v1": 0.001,
     "SlopeTractionEstimation-v0": 0.008,
     "SlopeTractionEnergy-v0": 0.0005,
+}
+#: ``reachable_greedy``'s own margins, chosen as the oracle's (``--fit-margins``): where
+#: none is given, the oracle's.
+REACHABLE_MARGINS: dict[str, float] = {
+    "SlopeTractionAnticipation-v0": 0.0005,
+    "SlopeTractionAnticipationNoMap-v0": 0.0005,
+    "SlopeTractionAnticipation-v1": 0.004,
+    "SlopeTractionAnticipationNoMap-v1": 0.004,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in
@@ -308,13 +318,17 @@ class ReachableGreedyAgent(OracleAgent):
     Candidates per row: a ``grid`` x ``grid`` lattice over the reachable box (its corners
     included), the oracle's target clipped to the box, and on each of the lattice's H
     columns the e where W_f = (f + margin) W (the oracle's Newton steps), clipped to the
-    box. The front-load rule is scored with the oracle's margin (the limit raised by
-    ``front_load_margin`` W, against the clinometer's noise).
+    box. The front-load rule is scored with a margin (the limit raised by
+    ``front_load_margin`` W, against the clinometer's noise): :data:`REACHABLE_MARGINS`
+    for the id, else the oracle's.
     """
 
     name = "reachable_greedy"
 
     def __init__(self, env: gym.Env, front_load_margin: float | None = None, grid: int = 9):
+        spec = getattr(env, "spec", None) or getattr(_unwrapped(env), "spec", None)
+        if front_load_margin is None and spec is not None:
+            front_load_margin = REACHABLE_MARGINS.get(spec.id)
         super().__init__(env, front_load_margin)
         from dataclasses import replace
 

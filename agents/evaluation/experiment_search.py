@@ -34,6 +34,7 @@ from agents.evaluation.suite import suite_seeds
 #: The constrained task with its front-load limit priced by a hinge (no episode budget).
 HINGE_BASE = {"cost_limit": None, "front_load_penalty_slope": 1.0}
 BASE_ID = "SlopeTractionStable-v1"
+ANTICIPATION_V0 = "SlopeTractionAnticipation-v0"
 
 #: name -> (env id, keywords over the id's, lattice steps per rate of the lower search).
 CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
@@ -60,6 +61,22 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
     "energy": ("SlopeTractionEnergy-v0", {}, (4, 7)),
     "drive_mu0.15_eta0.25": (BASE_ID, dict(HINGE_BASE, mechanism_drive={
         "ballast_friction": 0.15, "efficiency": 0.25}), (4, 7)),
+    # anticipation v1: on v0 (the slow ballast, the map) the hook slowed too (a rate that
+    # is a whole number of lattice steps: 0.5 cm = 1/10 of the table's 5 cm, 1.25 = 3 steps
+    # of 5/12 cm), the hinge steepened (k N of reward per N of W_f short) and the knots
+    # closer (docs/experiments.md, "Anticipation")
+    "hook0.5_k1": (ANTICIPATION_V0, dict(hook_height_rate=0.5), (1, 1)),
+    "hook0.5_k3": (ANTICIPATION_V0, dict(hook_height_rate=0.5,
+                                         front_load_penalty_slope=3.0), (1, 1)),
+    "hook0.5_k5": (ANTICIPATION_V0, dict(hook_height_rate=0.5,
+                                         front_load_penalty_slope=5.0), (1, 1)),
+    "hook3.5_k3": (ANTICIPATION_V0, dict(front_load_penalty_slope=3.0), (1, 7)),
+    "hook1.25_k3": (ANTICIPATION_V0, dict(hook_height_rate=1.25,
+                                          front_load_penalty_slope=3.0), (1, 3)),
+    "hook0.5_k3_knot150": (ANTICIPATION_V0, dict(hook_height_rate=0.5,
+                                                 front_load_penalty_slope=3.0,
+                                                 terrain_knot_spacing=150.0), (1, 1)),
+    "anticipation_v1": ("SlopeTractionAnticipation-v1", {}, (1, 1)),
 }
 
 #: the margins (fractions of W) the oracle's own margin is chosen from
@@ -68,15 +85,17 @@ MARGINS = (0.0, 0.0005, 0.001, 0.002, 0.004, 0.008, 0.012, 0.016)
 MARGIN_SEEDS = tuple(range(100, 132))
 
 
-def fit_margin(env_id: str) -> tuple[float, dict[str, float]]:
-    """The front-load margin of :data:`MARGINS` that gives the greedy oracle the highest
-    return on :data:`MARGIN_SEEDS` (and every margin's total)."""
-    from agents.controllers.baselines import OracleAgent
+def fit_margin(env_id: str, agent: str = "greedy_oracle") -> tuple[float, dict[str, float]]:
+    """The front-load margin of :data:`MARGINS` that gives ``agent`` (``greedy_oracle`` or
+    ``reachable_greedy``) the highest return on :data:`MARGIN_SEEDS` (and every margin's
+    total)."""
+    from agents.controllers.baselines import BASELINES
 
+    cls = BASELINES[agent]
     pool = EnvPool(env_id, len(MARGIN_SEEDS))
     try:
         totals = {m: float(sum(e.rewards.sum() for e in pool.run(
-            OracleAgent(pool.envs[0], front_load_margin=m), MARGIN_SEEDS))) for m in MARGINS}
+            cls(pool.envs[0], front_load_margin=m), MARGIN_SEEDS))) for m in MARGINS}
     finally:
         pool.close()
     return max(totals, key=totals.get), {str(m): round(v, 4) for m, v in totals.items()}
@@ -169,8 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--candidates", nargs="+", default=list(CANDIDATES),
                         choices=list(CANDIDATES))
     parser.add_argument("--fit-margins", nargs="*", metavar="ID", default=None,
-                        help="print the greedy oracle's best margin on these ids (none "
-                             "named: every experiment id)")
+                        help="print the greedy oracle's and reachable_greedy's best margins "
+                             "on these ids (none named: every experiment id)")
     parser.add_argument("--output", type=Path, default=None,
                         help="JSON file to write (merged with its existing entries)")
     args = parser.parse_args(argv)
@@ -178,8 +197,9 @@ def main(argv: list[str] | None = None) -> int:
         from slope_env.envs.registration import EXPERIMENTS
 
         for env_id in args.fit_margins or EXPERIMENTS.values():
-            best, totals = fit_margin(env_id)
-            print(f"{env_id}: margin {best}  (returns {totals})", flush=True)
+            for agent in ("greedy_oracle", "reachable_greedy"):
+                best, totals = fit_margin(env_id, agent)
+                print(f"{env_id} {agent}: margin {best}  (returns {totals})", flush=True)
         return 0
     results = {}
     if args.output is not None and args.output.exists():

@@ -1,7 +1,8 @@
-# The anticipation experiment's PPO recipe (agents/config/zoo/ppo.yml,
-# SlopeTractionAnticipation-v0) with another discount: scripts/anticipation_ablation.sh
-# writes one copy per gamma, its `gamma:` line replaced (docs/experiments.md, "Learners on
-# the experiments"). As it stands: gamma 0, the control of "the task is sequential".
+# The anticipation experiment's PPO recipe (agents/config/zoo/ppo.yml, the experiments'
+# entry) with another discount: scripts/anticipation_ablation.sh writes one copy per variant,
+# its `gamma:` line replaced and its key set to the variant's id (docs/experiments.md,
+# "Learners on the experiments"). As it stands: gamma 0, the control of "the task is
+# sequential".
 SlopeTractionAnticipation-v0:
   n_envs: 16
   n_timesteps: !!float 5e5

@@ -67,6 +67,19 @@ ENV_IDS: dict[str, dict] = {
     # the anticipation experiment's control: the same task without the terrain map (what
     # the preview is worth to a learner is the difference of the two)
     "SlopeTractionAnticipationNoMap-v0": {**_HINGED, "eccentricity_rate": 1.0 / 600.0},
+    # anticipation v1: the hook slow too (0.5 cm per step, a seventh of its 3.5: H crosses
+    # its 60 cm in 120 s) and the hinge five times steeper (5 N of reward per N of W_f short
+    # of f W), so a mechanism that follows the slope it stands on can neither catch up with
+    # the terrain nor compensate the slow ballast with the hook, and arriving late at the
+    # limit costs (docs/experiments.md, "Anticipation": the search that chose them).
+    "SlopeTractionAnticipation-v1": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                     "hook_height_rate": 0.5,
+                                     "front_load_penalty_slope": 5.0,
+                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
+                                     "preview_noise": 0.002},
+    "SlopeTractionAnticipationNoMap-v1": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                          "hook_height_rate": 0.5,
+                                          "front_load_penalty_slope": 5.0},
     # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
     # noise) and a clinometer fifteen times noisier (0.03 rad).
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
@@ -86,7 +99,7 @@ ENV_IDS: dict[str, dict] = {
 
 #: capability -> the id of the experiment that isolates it (docs/experiments.md).
 EXPERIMENTS: dict[str, str] = {
-    "anticipation": "SlopeTractionAnticipation-v0",
+    "anticipation": "SlopeTractionAnticipation-v1",
     "estimation": "SlopeTractionEstimation-v0",
     "energy": "SlopeTractionEnergy-v0",
     "generalisation": "SlopeTractionHeldOutSoil-v0",
@@ -115,6 +128,10 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
     "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
+    # anticipation v1: the same rule on its first 20 suite episodes (lower 45.256, untuned
+    # -157.729 summed: experiment_search's hook0.5_k5), to be remeasured on the 100
+    "SlopeTractionAnticipation-v1": 2.16,
+    "SlopeTractionAnticipationNoMap-v1": 2.16,
     # energy: 0.99 of the way from the untuned vehicle (-6.418: its reward carries the
     # (1 − i) of the drawbar work) to the replayed lower value (4.7096 mean return; python
     # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured

@@ -46,7 +46,8 @@ def _per_step(env_id: str) -> None:
 
 def test_the_experiments_take_the_per_step_optimum_away():
     late = {i for i in ENV_IDS if i not in PER_STEP_IDS}
-    assert {"SlopeTractionAnticipation-v0", "SlopeTractionEstimation-v0"} <= late
+    assert {"SlopeTractionAnticipation-v0", "SlopeTractionAnticipation-v1",
+            "SlopeTractionEstimation-v0"} <= late
     assert "SlopeTractionStable-v1" in PER_STEP_IDS
 
 

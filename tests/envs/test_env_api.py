@@ -76,7 +76,7 @@ def test_spaces_and_attributes(env_id):
     assert env.observation_space.shape == (n_obs,) == (len(u.observation_names),)
     assert env.observation_space.dtype == np.float32
     assert u.eccentricity_rate == pytest.approx(ENV_IDS[env_id].get("eccentricity_rate", 1 / 60))
-    assert u.hook_height_rate == pytest.approx(3.5)
+    assert u.hook_height_rate == pytest.approx(ENV_IDS[env_id].get("hook_height_rate", 3.5))
     assert u.safety_eccentricity_range == pytest.approx((-1 / 6, 1 / 6))
     assert u.safety_hook_height_range == pytest.approx((0.0, 35.0))
     wide = ENV_IDS[env_id].get("eccentricity_range") == (-0.30, 0.30)

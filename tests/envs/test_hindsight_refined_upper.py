@@ -81,9 +81,10 @@ def test_the_second_search_splits_the_slow_axis_most():
     assert upper_factors(setup, lattice_for(setup, cells=True)) == (8, 2)
 
 
-def test_the_anticipation_gap_is_within_a_thousandth_of_the_return():
-    bounds = hindsight_bound("SlopeTractionAnticipation-v0",
-                             [1_000_000 + k for k in range(4)])
+@pytest.mark.parametrize("env_id", ["SlopeTractionAnticipation-v0",
+                                    "SlopeTractionAnticipation-v1"])
+def test_the_anticipation_gap_is_within_a_thousandth_of_the_return(env_id):
+    bounds = hindsight_bound(env_id, [1_000_000 + k for k in range(4)])
     lower = sum(b.lower for b in bounds)
     gap = sum(b.upper for b in bounds) - lower
     assert all(b.lower <= b.upper for b in bounds)

@@ -81,6 +81,10 @@ SlopeTractionEstimation-v0:
   <<: *experiment
 SlopeTractionAnticipationNoMap-v0:
   <<: *experiment
+SlopeTractionAnticipation-v1:
+  <<: *experiment
+SlopeTractionAnticipationNoMap-v1:
+  <<: *experiment
 SlopeTractionEnergy-v0:
   <<: *experiment
 # generalisation: the random-soil recipe, trained on the training soils (pool seed 0)
