@@ -128,10 +128,12 @@ REWARD_THRESHOLDS: dict[str, float] = {
     "SlopeTractionAnticipation-v0": 2.55,
     "SlopeTractionEstimation-v0": 6.94,
     "SlopeTractionAnticipationNoMap-v0": 2.55,  # the same episodes and rewards as with it
-    # anticipation v1: the same rule on its first 20 suite episodes (lower 45.256, untuned
-    # -157.729 summed: experiment_search's hook0.5_k5), to be remeasured on the 100
-    "SlopeTractionAnticipation-v1": 2.16,
-    "SlopeTractionAnticipationNoMap-v1": 2.16,
+    # anticipation v1: the same rule (untuned -8.0133, the search's replayed lower value
+    # 2.1721 mean returns on the 100-episode suite: slope_env.hindsight.suite_bound, as
+    # evaluate.py computes it, 2026-12-21); the greedy oracle (1.597) and reachable_greedy
+    # (1.808) stay below it
+    "SlopeTractionAnticipation-v1": 2.07,
+    "SlopeTractionAnticipationNoMap-v1": 2.07,
     # energy: 0.99 of the way from the untuned vehicle (-6.418: its reward carries the
     # (1 − i) of the drawbar work) to the replayed lower value (4.7096 mean return; python
     # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured
