@@ -75,9 +75,15 @@ def test_no_agent_passes_the_bound_and_the_oracle_beats_the_setpoint_baselines(b
     results = out["results"]
     oracle = results["greedy_oracle"]
     assert out["report"]["score_top"] == "hindsight_bound"
+    limit = ENV_IDS[env_id].get("cost_limit")
     for name, res in results.items():
         entry = out["report"]["agents"][name]
         assert entry["episodes_above_bound"] == 0, (env_id, name)
+        if limit is not None and res.has_cost and (res.costs > limit + 1e-9).any():
+            # over the cost limit in some episode: the bound is the top of the controllers
+            # within it (reachable_greedy does not count the budget), so no claim on its score
+            assert name not in SETPOINT_BASELINES, (env_id, name)
+            continue
         assert entry["normalized_score"] <= 1.0 + 1e-12, (env_id, name)
         if name in SETPOINT_BASELINES + ("random",):
             assert oracle.total_return >= res.total_return, (env_id, name)
