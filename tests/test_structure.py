@@ -232,3 +232,13 @@ def test_the_readme_is_a_front_page_holding_the_two_commands():
     assert links
     for link in links:
         assert (ROOT / link).exists(), link
+
+
+def test_the_suites_longest_first_list_names_test_modules():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("suite_order", ROOT / "tests" / "conftest.py")
+    order = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(order)
+    missing = [p for p in order.LONGEST_FIRST if not (ROOT / p).is_file()]
+    assert not missing, missing

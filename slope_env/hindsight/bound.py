@@ -205,6 +205,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         eps = episodes_of(setup, part)
         surf = surfaces(setup, lattice, eps)
         exact = np.zeros(len(part), dtype=bool)
+        best_nodes = None  # the node search counting the better edge judgement (detents)
         if on_detents and budget is None:
             # every position is a node: the node search counting the better judgement at
             # the feasibility edge bounds every path; where its path passes such a node the
@@ -245,8 +246,8 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
             best.append((ret, cost, actions))
         # on detents the node search is the best over every path: its value, with the
         # rounding margin of each step, is the upper value
-        value = (best_nodes.value if exact.any() else low.value) + ROUNDING_MARGIN * np.array(
-            [t.n_steps for t in part])
+        searched = low if best_nodes is None else best_nodes
+        value = searched.value + ROUNDING_MARGIN * np.array([t.n_steps for t in part])
         if not exact.all():
             value = np.where(exact, value, _relaxed_upper(
                 setup, cells, fine, factors, eps, surf if same else _on_subset(

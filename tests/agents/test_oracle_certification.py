@@ -53,10 +53,16 @@ def test_the_experiments_take_the_per_step_optimum_away():
     assert "SlopeTractionStable-v1" in PER_STEP_IDS
 
 
+#: Suite episodes per id: ten where the per-step claims are tested, four where only the
+#: bound's is (its search is the fixture's cost: some 8 s an episode on the slow actuators).
+EPISODES, BOUND_ONLY_EPISODES = 10, 4
+
+
 @pytest.fixture(scope="module", params=list(ENV_IDS))
 def bench(request):
     env_id = request.param
-    out = run_benchmark(Benchmark(env_id, n_episodes=10, n_blocks=2, n_slopes=3, n_slips=3,
+    n = EPISODES if env_id in PER_STEP_IDS else BOUND_ONLY_EPISODES
+    out = run_benchmark(Benchmark(env_id, n_episodes=n, n_blocks=2, n_slopes=3, n_slips=3,
                                   settle_steps=40, pool_size=10), models={})
     return env_id, out
 

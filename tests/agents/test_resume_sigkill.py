@@ -1,5 +1,7 @@
 """``train.py`` SIGKILLed mid-run and rerun with ``--resume`` ends bit for bit where an
-uninterrupted ``train.py`` ends, on every id ``slope_env`` registers.
+uninterrupted ``train.py`` ends, on ids that between them use every keyword of every id
+``slope_env`` registers (each keyword brings its own state: a noise stream, a soil pool,
+a mechanism, a wrapper), the default task among them.
 
 The killed process is a real ``train.py`` (its ``main``) that SIGKILLs itself at a chosen
 step, mid-rollout and mid-episode (no exit path, no ``finally`` runs): the kill lands at
@@ -22,6 +24,7 @@ from agent_helpers import policy_parameters
 
 import train as train_cli
 from agents.sweep.matrix import registered_tasks
+from slope_env.envs.registration import ENV_IDS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -112,6 +115,24 @@ def _untimed(meta: np.ndarray) -> dict:
     return out
 
 
-@pytest.mark.parametrize("env_id", registered_tasks())
+def covering_ids() -> list[str]:
+    """The default task and, taken greedily (most keywords first), the registered ids that
+    add a keyword none before them used: together they use every keyword of every id."""
+    chosen, seen = ["SlopeTraction-v0"], set()
+    for env_id in sorted(ENV_IDS, key=lambda i: (-len(ENV_IDS[i]), i)):
+        if set(ENV_IDS[env_id]) - seen:
+            chosen.append(env_id)
+            seen |= set(ENV_IDS[env_id])
+    return chosen
+
+
+def test_the_killed_ids_cover_every_registered_keyword():
+    assert set(ENV_IDS) == set(registered_tasks())
+    used = set().union(*(set(ENV_IDS[i]) for i in covering_ids()))
+    assert used == set().union(*(set(k) for k in ENV_IDS.values()))
+    assert len(covering_ids()) < len(ENV_IDS)
+
+
+@pytest.mark.parametrize("env_id", covering_ids())
 def test_a_sigkilled_train_py_resumes_bit_for_bit(env_id, tmp_path):
     assert_same_run(*run_killed_and_straight(env_id, tmp_path))
