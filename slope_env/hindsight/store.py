@@ -7,14 +7,20 @@ this package, so any change recomputes it. A file is used only if its checksum h
 its action sequences, replayed in the env, return exactly its lower values again (a
 planted or stale file cannot raise a score's top; its upper values are trusted to the
 checksum, as the tables are).
+
+Processes that ask for the same bound at once (a sweep's first trials of a task) take
+turns on ``bound-<key>.lock`` beside it (``fcntl.flock``): the first computes and stores
+it, the others wait and read it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -85,6 +91,30 @@ def _replays(env: Any, bounds: Sequence[EpisodeBound]) -> bool:
     return True
 
 
+@contextlib.contextmanager
+def _turn(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``path`` (waiting for it), or nothing where the folder
+    cannot hold one (read-only, or no ``fcntl``): then processes may compute the same
+    bound twice, never a wrong one."""
+    try:
+        import fcntl
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # never through a symlink (a planted one would lead the open out of the folder)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o600)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)  # the lock ends with it
+
+
 def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
                 directory: Path | None = None, workers: int | None = None
                 ) -> list[EpisodeBound]:
@@ -97,29 +127,38 @@ def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | 
         description = _description(env, env_id, env_kwargs, seeds)
         folder = cache_dir() if directory is None else Path(directory)
         path = folder / f"bound-{key_of(description)}.npz"
-        if path.is_file():
-            try:
-                arrays, _ = read_arrays(path, {"description": description}, _NAMES)
-                bounds = _from_arrays(arrays)
-                if _replays(env, bounds):
-                    mark_used(path)
-                    return bounds
-                raise ValueError("its action sequences do not replay to its lower values")
-            except (OSError, ValueError, KeyError) as exc:
-                warnings.warn(f"the cached bound {path} is not used ({exc}); recomputing",
-                              TableCacheWarning, stacklevel=2)
-        horizon = env.spec.max_episode_steps if env.spec is not None else None
-        if horizon is None:
-            raise BoundError(f"{env_id}: the hindsight bound needs an episode time limit")
-        bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=workers)
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            write_arrays(path, _to_arrays(bounds, horizon), {"description": description})
-        except OSError as exc:  # a read-only cache: the bound is still returned
-            log.warning("could not store the bound in %s: %s", path, exc)
-        return bounds
+        with _turn(path.with_suffix(".lock")):
+            return _read_or_compute(env, env_id, env_kwargs, seeds, description, path,
+                                    folder, workers)
     finally:
         env.close()
+
+
+def _read_or_compute(env: Any, env_id: str, env_kwargs: dict[str, Any], seeds: Sequence[int],
+                     description: dict[str, Any], path: Path, folder: Path,
+                     workers: int | None) -> list[EpisodeBound]:
+    """The verified bound file at ``path``, else the bound computed and stored there."""
+    if path.is_file():
+        try:
+            arrays, _ = read_arrays(path, {"description": description}, _NAMES)
+            bounds = _from_arrays(arrays)
+            if _replays(env, bounds):
+                mark_used(path)
+                return bounds
+            raise ValueError("its action sequences do not replay to its lower values")
+        except (OSError, ValueError, KeyError) as exc:
+            warnings.warn(f"the cached bound {path} is not used ({exc}); recomputing",
+                          TableCacheWarning, stacklevel=3)
+    horizon = env.spec.max_episode_steps if env.spec is not None else None
+    if horizon is None:
+        raise BoundError(f"{env_id}: the hindsight bound needs an episode time limit")
+    bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=workers)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        write_arrays(path, _to_arrays(bounds, horizon), {"description": description})
+    except OSError as exc:  # a read-only cache: the bound is still returned
+        log.warning("could not store the bound in %s: %s", path, exc)
+    return bounds
 
 
 __all__ = ["suite_bound"]

@@ -200,3 +200,44 @@ def test_the_number_of_processes_follows_the_episodes_and_the_variable(monkeypat
             bound_workers(100)
     with pytest.raises(ValueError, match="workers=0"):
         hindsight_bound("SlopeTraction-v0", [1_000_000], workers=0)
+
+
+def test_a_second_caller_waits_for_the_first_and_reads_its_bound(tmp_path):
+    """Two processes asking for one bound at once (a sweep's first trials) take turns on
+    its lock file: the second waits, then reads what the first stored."""
+    import fcntl
+    import threading
+
+    from slope_env.hindsight import suite_bound
+
+    kwargs = {"max_episode_steps": 20}
+    first = suite_bound("SlopeTraction-v0", [1_000_000], kwargs, directory=tmp_path)
+    [stored] = tmp_path.glob("bound-*.npz")
+    [lock] = tmp_path.glob("bound-*.lock")
+    assert lock.stem == stored.stem
+    stored.unlink()
+    result = {}
+    with lock.open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        caller = threading.Thread(target=lambda: result.update(b=suite_bound(
+            "SlopeTraction-v0", [1_000_000], kwargs, directory=tmp_path)))
+        caller.start()
+        caller.join(2.0)
+        assert caller.is_alive() and not stored.exists()  # waiting for its turn
+    caller.join(120)
+    assert not caller.is_alive() and stored.exists()
+    assert [(b.lower, b.upper) for b in result["b"]] == [(b.lower, b.upper) for b in first]
+
+
+def test_a_symlinked_lock_file_is_not_followed(tmp_path):
+    from slope_env.hindsight import suite_bound
+
+    kwargs = {"max_episode_steps": 20}
+    suite_bound("SlopeTraction-v0", [1_000_000], kwargs, directory=tmp_path / "cache")
+    [lock] = (tmp_path / "cache").glob("bound-*.lock")
+    outside = tmp_path / "outside.txt"
+    outside.write_text("untouched")
+    lock.unlink()
+    lock.symlink_to(outside)
+    bounds = suite_bound("SlopeTraction-v0", [1_000_000], kwargs, directory=tmp_path / "cache")
+    assert len(bounds) == 1 and outside.read_text() == "untouched"
