@@ -148,16 +148,39 @@ class LowerResult:
     on_edge: np.ndarray | None = None
 
 
+def _judged_running(vals: np.ndarray) -> np.ndarray:
+    """A copy of ``vals`` (rows of the rule channels) as the rules would read them were
+    the env to judge the vehicle running there: ``feasible`` 1, both wheel loads
+    positive (their sizes, at least 1 N)."""
+    run = vals.copy()
+    run[:, 3] = 1.0
+    run[:, 1:3] = np.maximum(np.abs(run[:, 1:3]), 1.0)
+    return run
+
+
 def _edge_outcomes(setup: Any, vals: np.ndarray, slope, slip, e, h):
     """At points on the feasibility edge (:func:`ambiguous`): the rules' (reward,
     termination) were the env to judge the vehicle running there, and were it to judge it
     stopped."""
-    run, stop = vals.copy(), vals.copy()
-    run[:, 3] = 1.0
-    run[:, 1:3] = np.maximum(np.abs(run[:, 1:3]), 1.0)
+    run, stop = _judged_running(vals), vals.copy()
     stop[:, 3] = 0.0
     return (rules_at(setup, run, slope, slip, e, h)[:2],
             rules_at(setup, stop, slope, slip, e, h)[:2])
+
+
+def _first_nodes(setup: Any, lattice: Lattice, start: np.ndarray, k: int
+                 ) -> list[tuple[int, int]]:
+    """The nodes [first, end) on each axis (e, H) within one action of episode ``k``'s
+    ``start``."""
+    out = []
+    for nodes, x0, rate in ((lattice.eccentricity, start[0], setup.eccentricity_rate),
+                            (lattice.hook_height, start[1], setup.hook_height_rate)):
+        i = np.flatnonzero(np.abs(nodes - x0) <= rate * (1 + 1e-12))
+        if len(i) == 0:
+            raise ValueError(f"episode {k}: no lattice node within one action of "
+                             f"{tuple(map(float, start))}")
+        out.append((int(i[0]), int(i[-1]) + 1))
+    return out
 
 
 def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
@@ -176,25 +199,38 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
     ne, nh = lattice.shape
     budget = budget_of(setup)
     nb = 1 if budget is None else budget + 1
-    E, Hh = np.meshgrid(lattice.eccentricity, lattice.hook_height, indexing="ij")
-    shape = (n, ne, nh)
     ir = float(setup.infeasible_reward)
-    q_all = np.empty((steps, n, ne, nh, nb))
-    spend_all = np.empty((steps, n, ne, nh), dtype=np.int8)
-    term_all = np.empty((steps, n, ne, nh), dtype=bool)
+    # the search covers the nodes some episode's path can reach by each step's action
+    # (the first action's nodes widened by the reach per later action); the forward pass
+    # reads nothing else
+    firsts = [_first_nodes(setup, lattice, episodes.start[k], k) for k in range(n)]
+    reach = lattice.node_reach
+    first_box = [(min(f[j][0] for f in firsts), max(f[j][1] for f in firsts)) for j in (0, 1)]
+    q_all = np.full((steps, n, ne, nh, nb), -np.inf)
+    spend_all = np.zeros((steps, n, ne, nh), dtype=np.int8)
+    term_all = np.zeros((steps, n, ne, nh), dtype=bool)
     edge_all = np.zeros((steps, n, ne, nh), dtype=bool)
-    cont = np.zeros(shape + (nb,))
     coef = move_coefficients(setup, episodes.slope)
-    node_dists = (node_distance(lattice.eccentricity), node_distance(lattice.hook_height))
     # the cost rule's W_f margin matters only under a cost limit; a hinge on W_f is priced
     # at the node's own W_f (the replay's)
     shift = -CONSTRAINT_MARGIN if budget is not None else 0.0
     hinged = getattr(setup, "front_load_penalty_slope", None) is not None
+    window, after = None, None
     for t in range(steps - 1, -1, -1):
-        vals = surf[:, t].reshape(-1, 4)
-        slope = np.repeat(episodes.slope[:, t], ne * nh)
-        slip = np.repeat(episodes.slip_ratio[:, t], ne * nh)
+        (e0, e1), (h0, h1) = box = [(max(0, lo - t * r), min(size, hi + t * r))
+                                    for (lo, hi), r, size in zip(first_box, reach, (ne, nh),
+                                                                 strict=True)]
+        shape = (n, e1 - e0, h1 - h0)
+        E, Hh = np.meshgrid(lattice.eccentricity[e0:e1], lattice.hook_height[h0:h1],
+                            indexing="ij")
+        vals = surf[:, t, e0:e1, h0:h1].reshape(-1, 4)
+        slope = np.repeat(episodes.slope[:, t], E.size)
+        slip = np.repeat(episodes.slip_ratio[:, t], E.size)
         e_all, h_all = np.tile(E.ravel(), n), np.tile(Hh.ravel(), n)
+        if window is None:
+            cont = np.zeros(shape + (nb,))
+        else:  # this step's box lies inside the next step's
+            cont = window[:, e0 - after[0][0]:e1 - after[0][0], h0 - after[1][0]:h1 - after[1][0]]
         r, term, cost = rules_at(setup, vals, slope, slip, e_all, h_all, wf_shift=shift)
         if shift and hinged:
             r, term, _ = rules_at(setup, vals, slope, slip, e_all, h_all)
@@ -219,27 +255,23 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
                                               e_all[where], h_all[where]):
                 best = np.maximum(best, np.where(term_x[:, None], ir, r_x[:, None] + fut))
             qf[where] = best
-            edge_all[t] |= amb.reshape(shape)
-        q_all[t], spend_all[t], term_all[t] = q, spend, term
-        cont = priced_window_max(q, lattice.node_reach,
-                                 None if coef is None else coef[:, t], node_dists)
+            edge_all[t, :, e0:e1, h0:h1] = amb.reshape(shape)
+        q_all[t, :, e0:e1, h0:h1], spend_all[t, :, e0:e1, h0:h1] = q, spend
+        term_all[t, :, e0:e1, h0:h1] = term
+        window, after = priced_window_max(
+            q, reach, None if coef is None else coef[:, t],
+            (node_distance(lattice.eccentricity[e0:e1]),
+             node_distance(lattice.hook_height[h0:h1]))), box
     # forward: the path the values say (net of each move's price)
     path = np.full((n, steps, 2), np.nan)
     value = np.empty(n)
     on_edge = np.zeros(n, dtype=bool)
     re, rh = lattice.node_reach
-    tol = 1e-12
     for k in range(n):
-        e0, h0 = episodes.start[k]
-        rates = (setup.eccentricity_rate, setup.hook_height_rate)
-        ie = np.flatnonzero(np.abs(lattice.eccentricity - e0) <= rates[0] * (1 + tol))
-        ih = np.flatnonzero(np.abs(lattice.hook_height - h0) <= rates[1] * (1 + tol))
-        if len(ie) == 0 or len(ih) == 0:
-            raise ValueError(f"episode {k}: no lattice node within one action of {e0, h0}")
-        e_lo, e_hi, h_lo, h_hi = ie[0], ie[-1] + 1, ih[0], ih[-1] + 1
+        (e_lo, e_hi), (h_lo, h_hi) = firsts[k]
         b = 0
         total = None
-        at = (e0, h0)
+        at = tuple(episodes.start[k])
         for t in range(steps):
             block = q_all[t, k, e_lo:e_hi, h_lo:h_hi, b]
             if coef is not None:
@@ -345,6 +377,23 @@ def _reach_clips(setup: Any, lattice: Lattice, start: np.ndarray):
     return out
 
 
+def _reach_box(clip, t: int, n_cells: int) -> tuple[int, int]:
+    """The cells [first, end) of one axis that some episode's mechanism can reach by
+    action t + 1 (``clip``: one axis of :func:`_reach_clips`; None: all of them)."""
+    if clip is None:
+        return 0, n_cells
+    p, w, size = clip
+    first = int(np.clip(p - (t + 1) * w, 0, size - 1).min())
+    last = int(np.clip(p + (t + 1) * w, 0, size - 1).max())
+    return max(0, first - 1), min(n_cells, last + 1)
+
+
+def _clips_from(clip, origin: tuple[int, int]):
+    """:func:`_reach_clips`' result with node indices counted from ``origin`` (e, H)."""
+    return [None if c is None else (c[0] - first, c[1], c[2])
+            for c, first in zip(clip, origin, strict=True)]
+
+
 def _edge_pair(x: np.ndarray, axis: int, clip, t: int):
     """The lower and upper node of every cell along ``axis`` (1 or 2) of ``x`` (n, n_e,
     n_H, channels), clipped to the part reachable by action t + 1 (``clip``: as
@@ -411,9 +460,7 @@ def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
     if setup.front_load_fraction is not None:
         return s
     n, ne, nh = s.shape[:3]
-    run_nodes = s.reshape(-1, 4).copy()
-    run_nodes[:, 1:3] = np.maximum(np.abs(run_nodes[:, 1:3]), 1.0)
-    run_nodes[:, 3] = 1.0
+    run_nodes = _judged_running(s.reshape(-1, 4))
     E, Hh = np.meshgrid(e, h, indexing="ij")
     r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(slope, ne * nh),
                                    np.repeat(slip, ne * nh), np.tile(E.ravel(), n),
@@ -525,21 +572,29 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) ->
     nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
     coef = move_coefficients(setup, episodes.slope)
     cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
-    cont = np.zeros((n, ne - 1, nh - 1, nb))
     clip = _reach_clips(setup, lattice, episodes.start)
-    to_go = np.empty((n, steps, ne - 1, nh - 1, nb))
-    step = np.empty((n, steps, ne - 1, nh - 1, 2))
+    # outside the cells reachable by each step's action nothing is searched: there the
+    # values stay −inf, as the search would find them
+    to_go = np.full((n, steps, ne - 1, nh - 1, nb), -np.inf)
+    step = np.full((n, steps, ne - 1, nh - 1, 2), -np.inf)
     margin = np.empty((n, steps))
+    window, after = None, None
     for t in range(steps - 1, -1, -1):
-        s = _with_run_rewards(setup, surf[:, t], lattice.eccentricity, lattice.hook_height,
+        (e0, e1), (h0, h1) = box = _reach_box(clip[0], t, ne - 1), _reach_box(clip[1], t, nh - 1)
+        s = _with_run_rewards(setup, surf[:, t, e0:e1 + 1, h0:h1 + 1],
+                              lattice.eccentricity[e0:e1 + 1], lattice.hook_height[h0:h1 + 1],
                               episodes.slope[:, t], episodes.slip_ratio[:, t])
-        corners, inside = _reachable_corners(s, clip, t)
-        mg = _margins(setup, lattice, s)
+        corners, inside = _reachable_corners(s, _clips_from(clip, (e0, h0)), t)
+        mg = _margins(setup, lattice, surf[:, t])
         gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
-        q, step[:, t] = _cell_step(setup, corners, inside, cont, mg, gain)
-        to_go[:, t], margin[:, t] = q, mg[:, 0, 0]
-        cont = priced_window_max(q, lattice.cell_reach,
-                                 None if coef is None else coef[:, t], cell_dists)
+        if window is None:
+            cont = np.zeros((n, e1 - e0, h1 - h0, nb))
+        else:  # this step's box lies inside the next step's
+            cont = window[:, e0 - after[0][0]:e1 - after[0][0], h0 - after[1][0]:h1 - after[1][0]]
+        q, step[:, t, e0:e1, h0:h1] = _cell_step(setup, corners, inside, cont, mg, gain)
+        to_go[:, t, e0:e1, h0:h1], margin[:, t] = q, mg[:, 0, 0]
+        window, after = priced_window_max(q, lattice.cell_reach,
+                                          None if coef is None else coef[:, t], cell_dists), box
     value = np.array([np.max(_first_window(setup, lattice.eccentricity, lattice.hook_height,
                                            episodes.start[k],
                                            None if coef is None else coef[k, 0])
@@ -565,21 +620,30 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
     back = None if coef is None else coef[..., [1, 0, 3, 2]]
     dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
     nb = result.to_go.shape[-1]
-    before = np.full(result.to_go.shape[:1] + result.to_go.shape[2:], -np.inf)
+    # outside the cells reachable by each step's action ``result`` holds −inf: the pass
+    # covers the reachable ones only
+    clip = _reach_clips(setup, lattice, episodes.start)
+    n_cells = result.to_go.shape[2:4]
+    (e0, e1), (h0, h1) = box = [_reach_box(clip[j], 0, n_cells[j]) for j in (0, 1)]
+    before = np.full((n, e1 - e0, h1 - h0, nb), -np.inf)
     before[..., 0] = np.stack([_first_window(setup, lattice.eccentricity, lattice.hook_height,
                                              episodes.start[k],
                                              None if coef is None else coef[k, 0])
-                               for k in range(n)])
-    out = np.empty(result.to_go.shape[:-1], dtype=bool)
+                               for k in range(n)])[:, e0:e1, h0:h1]
+    out = np.zeros(result.to_go.shape[:-1], dtype=bool)
     bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
     for t in range(steps):
-        out[:, t] = (before + result.to_go[:, t]).max(axis=-1) >= bar
+        (e0, e1), (h0, h1) = box
+        out[:, t, e0:e1, h0:h1] = (before + result.to_go[:, t, e0:e1, h0:h1]).max(axis=-1) >= bar
         if t + 1 < steps:
-            after = before + result.step[:, t, ..., 0, None]
+            here = result.step[:, t, e0:e1, h0:h1]
+            after = before + here[..., 0, None]
             if nb > 1:  # a cost step moves the budget spent up by one
-                after[..., 1:] = np.maximum(after[..., 1:], before[..., :-1]
-                                            + result.step[:, t, ..., 1, None])
-            before = priced_window_max(after, lattice.cell_reach,
+                after[..., 1:] = np.maximum(after[..., 1:], before[..., :-1] + here[..., 1, None])
+            (f0, f1), (g0, g1) = box = [_reach_box(clip[j], t + 1, n_cells[j]) for j in (0, 1)]
+            region = np.full((n, f1 - f0, g1 - g0, nb), -np.inf)
+            region[:, e0 - f0:e1 - f0, h0 - g0:h1 - g0] = after
+            before = priced_window_max(region, lattice.cell_reach,
                                        None if back is None else back[:, t + 1], dists)
     return out
 

@@ -129,14 +129,14 @@ def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | 
         path = folder / f"bound-{key_of(description)}.npz"
         with _turn(path.with_suffix(".lock")):
             return _read_or_compute(env, env_id, env_kwargs, seeds, description, path,
-                                    folder, workers)
+                                    workers)
     finally:
         env.close()
 
 
 def _read_or_compute(env: Any, env_id: str, env_kwargs: dict[str, Any], seeds: Sequence[int],
-                     description: dict[str, Any], path: Path, folder: Path,
-                     workers: int | None) -> list[EpisodeBound]:
+                     description: dict[str, Any], path: Path, workers: int | None
+                     ) -> list[EpisodeBound]:
     """The verified bound file at ``path``, else the bound computed and stored there."""
     if path.is_file():
         try:
@@ -154,7 +154,7 @@ def _read_or_compute(env: Any, env_id: str, env_kwargs: dict[str, Any], seeds: S
         raise BoundError(f"{env_id}: the hindsight bound needs an episode time limit")
     bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=workers)
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
         write_arrays(path, _to_arrays(bounds, horizon), {"description": description})
     except OSError as exc:  # a read-only cache: the bound is still returned
         log.warning("could not store the bound in %s: %s", path, exc)

@@ -194,6 +194,16 @@ def test_cache_is_pruned_least_recently_used_first(tmp_cache, monkeypatch):
         prune_cache(tmp_cache)
 
 
+def test_a_pruned_bound_takes_its_lock_file_with_it(tmp_cache):
+    tmp_cache.mkdir(parents=True)
+    (tmp_cache / "bound-a.npz").write_bytes(b"x" * 1000)
+    (tmp_cache / "bound-a.lock").write_bytes(b"")
+    (tmp_cache / "bound-b.lock").write_bytes(b"")  # a lock without a bound: left alone
+    deleted = prune_cache(tmp_cache, max_bytes=0)
+    assert [p.name for p in deleted] == ["bound-a.npz"]
+    assert sorted(p.name for p in tmp_cache.iterdir()) == ["bound-b.lock"]
+
+
 def test_wrong_shapes_are_rejected():
     with pytest.raises(ValueError, match="shape"):
         ResponseTable(GRID, np.zeros((2, 2, 2, 2, len(MODEL_CHANNELS))),

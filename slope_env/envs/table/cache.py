@@ -22,6 +22,7 @@ model before it is used (``ResponseTable.spot_check`` and the optimum files' che
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import inspect
 import json
@@ -119,7 +120,8 @@ def prune_cache(directory: Path | None = None, max_bytes: int | None = None,
     """Delete the least recently used cache files until the cache fits ``max_bytes``.
 
     Files in ``keep`` are never deleted. Returns the deleted paths. Only
-    :data:`CACHE_PATTERNS` files are considered: nothing else in the folder is touched.
+    :data:`CACHE_PATTERNS` files are considered: nothing else in the folder is touched,
+    but for a deleted bound's lock file (``bound-<key>.lock``, empty).
     """
     directory = Path(directory) if directory is not None else cache_dir()
     max_bytes = cache_max_bytes() if max_bytes is None else int(max_bytes)
@@ -145,6 +147,9 @@ def prune_cache(directory: Path | None = None, max_bytes: int | None = None,
             continue
         total -= size
         deleted.append(path)
+        if path.name.startswith("bound-"):  # its lock file (empty) goes with it
+            with contextlib.suppress(OSError):
+                path.with_suffix(".lock").unlink()
     if deleted:
         log.info("table cache: pruned %d least recently used files from %s", len(deleted),
                  directory)
