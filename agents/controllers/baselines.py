@@ -39,6 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.controllers.fitted_rule import load_rule
+from slope_env.envs import action_toward
 
 OBS_SLOPE, OBS_SLIP, OBS_ECCENTRICITY, OBS_HOOK_HEIGHT = 0, 1, 2, 3
 
@@ -128,6 +129,10 @@ class SetpointAgent(BaselineAgent):
                         "hook_height_range"))
         self.eccentricity_rate = float(base.eccentricity_rate)
         self.hook_height_rate = float(base.hook_height_rate)
+        self.eccentricity_range = tuple(map(float, base.eccentricity_range))
+        self.hook_height_range = tuple(map(float, base.hook_height_range))
+        # what an action names (the move or the position): see slope_env.envs.action_toward
+        self.action_mode = str(getattr(base, "action_mode", "rate"))
         # a target outside the mechanism's range could never be reached: clip it
         self.eccentricity = float(np.clip(eccentricity, *base.eccentricity_range))
         self.hook_height = float(np.clip(hook_height, *base.hook_height_range))
@@ -138,9 +143,8 @@ class SetpointAgent(BaselineAgent):
 
     def _actions(self, obs: np.ndarray) -> np.ndarray:
         e_target, h_target = self.targets(obs)
-        a_e = (e_target - obs[:, OBS_ECCENTRICITY]) / self.eccentricity_rate
-        a_h = (h_target - obs[:, OBS_HOOK_HEIGHT]) / self.hook_height_rate
-        return np.stack([a_e, a_h], axis=1)
+        return action_toward(self, obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT],
+                             e_target, h_target)
 
 
 class PaperRuleAgent(SetpointAgent):
@@ -466,13 +470,11 @@ class DeadBandAgent(BaselineAgent):
             self.bind_envs = agent.bind_envs
 
     def _actions(self, obs: np.ndarray) -> np.ndarray:
-        steps = []
-        for target, column, band, rate in zip(
-                self.agent.targets(obs), (OBS_ECCENTRICITY, OBS_HOOK_HEIGHT), self.bands,
-                (self.agent.eccentricity_rate, self.agent.hook_height_rate), strict=True):
-            move = target - obs[:, column]
-            steps.append(np.where(np.abs(move) <= band, 0.0, move) / rate)
-        return np.stack(steps, axis=1)
+        now = (obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT])
+        held = [np.where(np.abs(target - x) <= band, x, target)  # in the band: stay
+                for target, x, band in zip(self.agent.targets(obs), now, self.bands,
+                                           strict=True)]
+        return action_toward(self.agent, *now, *held)
 
 
 class RandomAgent(BaselineAgent):

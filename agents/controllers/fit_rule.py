@@ -34,6 +34,7 @@ from agents.controllers.fitted_rule import (
     write_rules_file,
 )
 from agents.environments import MAX_TRAINING_SEED, register_envs, training_env_kwargs
+from slope_env.envs import action_toward
 
 #: training episodes per collection round (seeds ``round * N + k``)
 N_EPISODES = 4096
@@ -107,9 +108,8 @@ def collect(env_id: str, targets: Callable[[np.ndarray], tuple[np.ndarray, np.nd
             h_t = np.clip(h_t, *s.hook_height_range)
             settled |= ((np.abs(e_t - obs[:, 2]) <= s.eccentricity_rate)
                         & (np.abs(h_t - obs[:, 3]) <= s.hook_height_rate))
-            action = np.stack([(e_t - obs[:, 2]) / s.eccentricity_rate,
-                               (h_t - obs[:, 3]) / s.hook_height_rate], axis=1)
-            new_obs, reward, _, _, info = venv.step(np.clip(action, -1, 1).astype(np.float32))
+            action = action_toward(s, obs[:, 2], obs[:, 3], e_t, h_t)
+            new_obs, reward, _, _, info = venv.step(action.astype(np.float32))
             rows["measured_slope"].append(obs[:, 0].copy())
             rows["measured_slip"].append(obs[:, 1].copy())
             rows["slope"].append(np.asarray(info["slope"], dtype=np.float64))

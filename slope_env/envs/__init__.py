@@ -3,7 +3,8 @@
 Public names (imported lazily, so ``import slope_env`` stays light):
 ``SlopeTractionEnv``, ``SlopeTractionVectorEnv``, ``ResponseTable``, ``TableGrid``,
 ``get_table``, ``SOIL_SPREAD``, ``INFO_KEYS``, ``ENV_IDS``, ``REWARD_THRESHOLDS``,
-``register_envs``; the stable-baselines3
+``register_envs``, ``action_toward`` (the action that steers the mechanism to a target in
+an env's action mode); the stable-baselines3
 adapter lives in :mod:`slope_env.envs.sb3`.
 """
 
@@ -16,7 +17,7 @@ from .registration import ENV_IDS, EXPERIMENTS, REWARD_THRESHOLDS, register_envs
 
 __all__ = ["SlopeTractionEnv", "SlopeTractionVectorEnv", "ResponseTable", "TableGrid",
            "get_table", "SOIL_SPREAD", "INFO_KEYS", "ENV_IDS", "EXPERIMENTS", "REWARD_THRESHOLDS",
-           "register_envs"]
+           "register_envs", "action_toward"]
 
 _LAZY = {
     "SlopeTractionEnv": ".slope_traction",
@@ -26,6 +27,7 @@ _LAZY = {
     "get_table": ".table",
     "SOIL_SPREAD": ".soil",
     "INFO_KEYS": "._core",
+    "action_toward": "._core",
 }
 
 

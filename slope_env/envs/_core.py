@@ -49,9 +49,9 @@ __all__ = [
     "HEADER", "STREAMS", "S_PAIR", "S_METER", "S_JUMP", "S_LEVEL", "INFO_KEYS",
     "INFO_STR_KEYS", "CONSTRAINED_INFO_KEYS", "ResetDraws", "reset_draws", "terrain_slope",
     "slip_level", "initial_mechanism", "outside_safety_box", "step_info", "last_state",
-    "advance_knots", "place_mechanism", "move_mechanism", "next_slip", "outcome",
-    "termination_reason", "exact_channels", "clinometer", "slip_meter", "move_energy",
-    "terrain_ahead", "preview", "speed_readings", "ENERGY_INFO_KEYS",
+    "advance_knots", "place_mechanism", "move_mechanism", "action_target", "action_toward",
+    "next_slip", "outcome", "termination_reason", "exact_channels", "clinometer", "slip_meter",
+    "move_energy", "terrain_ahead", "preview", "speed_readings", "ENERGY_INFO_KEYS",
 ]
 
 # ---- random-draw layout -------------------------------------------------------------
@@ -248,11 +248,46 @@ def place_mechanism(setup: Setup, eccentricity, hook_height):
 
 def move_mechanism(setup: Setup, eccentricity, hook_height, a0, a1):
     """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
-    placed (:func:`place_mechanism`)."""
+    placed (:func:`place_mechanism`). With ``action_mode="target"`` the actions name a
+    position over the range (:func:`action_target`), reached where it lies within one
+    rate, else approached by one rate."""
     s = setup
+    if s.action_mode == "target":
+        e = _toward(eccentricity, action_target(a0, s.eccentricity_range), s.eccentricity_rate)
+        h = _toward(hook_height, action_target(a1, s.hook_height_range), s.hook_height_rate)
+        return place_mechanism(s, e, h)
     e = _clip(eccentricity + a0 * s.eccentricity_rate, *s.eccentricity_range)
     h = _clip(hook_height + a1 * s.hook_height_rate, *s.hook_height_range)
     return place_mechanism(s, e, h)
+
+
+def action_toward(mechanism: Any, eccentricity, hook_height, e_target, h_target) -> np.ndarray:
+    """The action (``(..., 2)``, in [-1, 1]) that moves the mechanism from (e, H) toward
+    (e_target, H_target) as fast as its rates allow, in ``mechanism``'s action mode:
+    ``"rate"`` (target − now) / rate, ``"target"`` the target's own position over the range
+    (whatever the mechanism's now). ``mechanism``: anything with the attributes
+    ``action_mode`` (``"rate"`` if absent), ``eccentricity_rate``, ``hook_height_rate``,
+    ``eccentricity_range``, ``hook_height_range`` (a :class:`Setup`, an env, a baseline)."""
+    axes = ((eccentricity, e_target, mechanism.eccentricity_rate, mechanism.eccentricity_range),
+            (hook_height, h_target, mechanism.hook_height_rate, mechanism.hook_height_range))
+    if getattr(mechanism, "action_mode", "rate") == "target":
+        a = [2.0 * (np.asarray(x, dtype=np.float64) - lo) / (hi - lo) - 1.0
+             for _, x, _, (lo, hi) in axes]
+    else:
+        a = [(np.asarray(x, dtype=np.float64) - now) / rate for now, x, rate, _ in axes]
+    return np.clip(np.stack(np.broadcast_arrays(*a), axis=-1), -1.0, 1.0)
+
+
+def action_target(a, bounds):
+    """The position an action a in [-1, 1] names over ``bounds`` (low, high):
+    low + (a + 1) / 2 · (high − low), at most high."""
+    lo, hi = bounds
+    return np.minimum(lo + (a + 1.0) * 0.5 * (hi - lo), hi)
+
+
+def _toward(x, target, rate):
+    """``target`` where it lies within ``rate`` of ``x``, else ``x`` ± ``rate``."""
+    return np.minimum(np.maximum(target, x - rate), x + rate)
 
 
 def next_slip(setup: Setup, slip, z, key, step):

@@ -87,15 +87,28 @@ def move_mechanism(setup: Setup, eccentricity: float, hook_height: float, a0: fl
     """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
     placed (:func:`place_mechanism`)."""
     s = setup
-    e = eccentricity + a0 * s.eccentricity_rate
-    h = hook_height + a1 * s.hook_height_rate
-    lo, hi = s.eccentricity_range
-    e = lo if e < lo else (hi if e > hi else e)
-    lo, hi = s.hook_height_range
-    h = lo if h < lo else (hi if h > hi else h)
+    if s.action_mode == "target":  # toward the named position (:func:`._core.move_mechanism`)
+        e = _toward(eccentricity, a0, s.eccentricity_range, s.eccentricity_rate)
+        h = _toward(hook_height, a1, s.hook_height_range, s.hook_height_rate)
+    else:
+        e = eccentricity + a0 * s.eccentricity_rate
+        h = hook_height + a1 * s.hook_height_rate
+        lo, hi = s.eccentricity_range
+        e = lo if e < lo else (hi if e > hi else e)
+        lo, hi = s.hook_height_range
+        h = lo if h < lo else (hi if h > hi else h)
     if not s.can_leave_box and s.mechanism_detents is None:
         return e, h
     return place_mechanism(s, e, h)
+
+
+def _toward(x: float, a: float, bounds: tuple[float, float], rate: float) -> float:
+    """The position after an action ``a`` naming a target over ``bounds``: the same
+    expressions as :func:`._core.action_target` and :func:`._core._toward`, in floats."""
+    lo, hi = bounds
+    target = lo + (a + 1.0) * 0.5 * (hi - lo)
+    target = hi if target > hi else target
+    return min(max(target, x - rate), x + rate)
 
 
 def next_slip(setup: Setup, slip: float, z: float, key: int, step: int) -> float:

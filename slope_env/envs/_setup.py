@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 __all__ = ["Setup", "make_setup", "TaskAttributes", "CONTROL_PERIOD", "OU_THETA",
            "OU_STD_FRACTION", "STEP_JUMP_PROB", "CLINOMETER_MARGIN", "SLIP_MODES",
            "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "COST_LIMIT_STEPS",
-           "SLIP_SENSORS", "MAX_PREVIEWS"]
+           "SLIP_SENSORS", "MAX_PREVIEWS", "ACTION_MODES"]
 
 # ---- time and processes -------------------------------------------------------------
 #: Seconds of travel per env step (the vehicle advances R_r w_r (1 - i_rd) * this).
@@ -52,6 +52,10 @@ INITIAL_MECHANISMS = ("zero", "random")
 SLIP_SENSORS = ("meter", "speeds")
 #: At most this many preview distances (terrain-map readings ahead of the vehicle).
 MAX_PREVIEWS = 16
+#: ``"rate"``: an action a in [-1, 1]^2 moves the mechanism by a times its rates;
+#: ``"target"``: it names a position over the mechanism's range (−1 its low end, 1 its
+#: high end), which the mechanism moves toward, at most its rates per step.
+ACTION_MODES = ("rate", "target")
 
 # ---- the safety test's float32 tolerance ----------------------------------------------
 #: A commanded e within this of a safety limit is placed exactly on it [-]. Agents that
@@ -168,6 +172,9 @@ class Setup:
     #: The mechanism's detent pitch (Δe [-], ΔH [cm]): it rests only at range low + k pitch
     #: (:func:`detent_position`), or ``None`` (anywhere in its range).
     mechanism_detents: tuple[float, float] | None = None
+    #: What an action names (:data:`ACTION_MODES`): ``"rate"`` the move (Δe = a0 · rate),
+    #: ``"target"`` a position over the range the mechanism moves toward at its rates.
+    action_mode: str = "rate"
     #: Distances ahead of the vehicle [cm] at which the observation reads the terrain map.
     preview_distances: tuple[float, ...] = ()
     #: Std of the terrain map's error [rad].
@@ -268,6 +275,12 @@ class TaskAttributes:
     def hook_height_rate(self) -> float:
         """ΔH per step at |a1| = 1 [cm]."""
         return self.setup.hook_height_rate
+
+    @property
+    def action_mode(self) -> str:
+        """What an action names: ``"rate"`` the move, ``"target"`` the position the
+        mechanism moves toward (:func:`slope_env.envs._core.move_mechanism`)."""
+        return self.setup.action_mode
 
     @property
     def eccentricity_range(self) -> tuple[float, float]:
@@ -673,7 +686,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
                mechanism_drive: Any = None, mechanism_detents: Any = None,
                preview_distances: Any = (), preview_noise: float = 0.0,
                slip_sensor: str = "meter", wheel_speed_noise: float = 0.0,
-               ground_speed_noise: float = 0.0) -> Setup:
+               ground_speed_noise: float = 0.0, action_mode: str = "rate") -> Setup:
     """Validate the constructor keywords and load (or build) the response table(s)."""
     exact = _flag("exact", exact)
     terminate = _flag("terminate_on_safety_violation", terminate_on_safety_violation)
@@ -698,6 +711,8 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
     spacing = _check_knot_spacing(terrain_knot_spacing)
     fl_hinge = _front_load_hinge(front_load_penalty_slope, f_load)
     drive = _drive(mechanism_drive)
+    if not (isinstance(action_mode, str) and action_mode in ACTION_MODES):
+        raise ValueError(f"action_mode={action_mode!r}: expected one of {ACTION_MODES}")
     previews, p_noise, sensor, w_noise, g_noise = _sensors(
         preview_distances, preview_noise, slip_sensor, wheel_speed_noise, ground_speed_noise,
         values["slip_noise"])
@@ -737,6 +752,7 @@ def make_setup(*, exact: bool = False, clinometer_noise: float = 0.002,
         safety_penalty_slope=hinge, terminate_on_infeasible=stop_infeasible,
         task_optimum_values=None if task_values is None else task_values[..., :3].copy(),
         front_load_penalty_slope=fl_hinge, mechanism_drive=drive, mechanism_detents=detents,
+        action_mode=action_mode,
         preview_distances=previews, preview_noise=p_noise, slip_sensor=sensor,
         wheel_speed_noise=w_noise, ground_speed_noise=g_noise,
         **values,

@@ -76,6 +76,12 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     `hook_height_range`). Action values outside [-1, 1] are clipped to it; an action of
     the wrong shape or with a NaN / infinite entry raises `ValueError`.
 
+    With `action_mode="target"` an action names a position instead: e_target = e_lo +
+    (a0 + 1)/2 · (e_hi − e_lo) over `eccentricity_range` (H likewise), and the mechanism
+    moves toward it, at most one rate per step (reached where it lies within one rate).
+    The positions a step can reach are the same in both modes: only what the action
+    names differs (holding still is a = the current position, not a = 0).
+
     ## Observation Space
 
     `Box(float32, (4,))`:
@@ -236,6 +242,7 @@ class SlopeTractionEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     | `preview_distances` | `()` | terrain-map readings this far ahead [cm] (≤ 16) |
     | `preview_noise` | 0.0 | std of the terrain map's error [rad] |
     | `slip_sensor` | `"meter"` | `"meter"` or `"speeds"` (wheel- and ground-speed readings) |
+    | `action_mode` | `"rate"` | `"rate"` (the move) or `"target"` (the position to move toward) |
     | `wheel_speed_noise`, `ground_speed_noise` | 0.0 | their noise std [cm/s] |
 
     With `mechanism_drive` the reward is the drawbar work less the move's energy per

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from slope_env.envs._core import action_toward
+
 from .dp import (
     ROUNDING_MARGIN,
     Episodes,
@@ -110,8 +112,7 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
         if np.isnan(path[t, 0]):
             raise BoundError(f"seed {seed}: the path ends at step {t} but the episode goes "
                              "on (the env did not terminate where the search did)")
-        a = np.clip(np.array([(path[t, 0] - e) / setup.eccentricity_rate,
-                              (path[t, 1] - h) / setup.hook_height_rate]), -1.0, 1.0)
+        a = action_toward(setup, e, h, path[t, 0], path[t, 1])
         _, r, terminated, truncated, info = env.step(a)
         actions.append(a)
         total += float(r)
