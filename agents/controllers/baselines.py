@@ -33,6 +33,7 @@ name                    target
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -118,6 +119,17 @@ class BaselineAgent:
         raise NotImplementedError
 
 
+@dataclass(frozen=True)
+class Mechanism:
+    """The env's mechanism as an action moves it (``slope_env.envs.action_toward``)."""
+
+    action_mode: str
+    eccentricity_rate: float
+    hook_height_rate: float
+    eccentricity_range: tuple[float, float]
+    hook_height_range: tuple[float, float]
+
+
 class SetpointAgent(BaselineAgent):
     """Steer (e, H) toward a target as fast as the env's rate limits allow."""
 
@@ -129,10 +141,12 @@ class SetpointAgent(BaselineAgent):
                         "hook_height_range"))
         self.eccentricity_rate = float(base.eccentricity_rate)
         self.hook_height_rate = float(base.hook_height_rate)
-        self.eccentricity_range = tuple(map(float, base.eccentricity_range))
-        self.hook_height_range = tuple(map(float, base.hook_height_range))
-        # what an action names (the move or the position): see slope_env.envs.action_toward
-        self.action_mode = str(getattr(base, "action_mode", "rate"))
+        # what an action means (the env's mechanism, whatever range a subclass clips its
+        # targets to): what slope_env.envs.action_toward reads
+        self.mechanism = Mechanism(str(getattr(base, "action_mode", "rate")),
+                                   self.eccentricity_rate, self.hook_height_rate,
+                                   tuple(map(float, base.eccentricity_range)),
+                                   tuple(map(float, base.hook_height_range)))
         # a target outside the mechanism's range could never be reached: clip it
         self.eccentricity = float(np.clip(eccentricity, *base.eccentricity_range))
         self.hook_height = float(np.clip(hook_height, *base.hook_height_range))
@@ -143,8 +157,8 @@ class SetpointAgent(BaselineAgent):
 
     def _actions(self, obs: np.ndarray) -> np.ndarray:
         e_target, h_target = self.targets(obs)
-        return action_toward(self, obs[:, OBS_ECCENTRICITY], obs[:, OBS_HOOK_HEIGHT],
-                             e_target, h_target)
+        return action_toward(self.mechanism, obs[:, OBS_ECCENTRICITY],
+                             obs[:, OBS_HOOK_HEIGHT], e_target, h_target)
 
 
 class PaperRuleAgent(SetpointAgent):
@@ -474,7 +488,7 @@ class DeadBandAgent(BaselineAgent):
         held = [np.where(np.abs(target - x) <= band, x, target)  # in the band: stay
                 for target, x, band in zip(self.agent.targets(obs), now, self.bands,
                                            strict=True)]
-        return action_toward(self.agent, *now, *held)
+        return action_toward(self.agent.mechanism, *now, *held)
 
 
 class RandomAgent(BaselineAgent):

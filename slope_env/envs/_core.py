@@ -267,7 +267,8 @@ def action_toward(mechanism: Any, eccentricity, hook_height, e_target, h_target)
     ``"rate"`` (target − now) / rate, ``"target"`` the target's own position over the range
     (whatever the mechanism's now). ``mechanism``: anything with the attributes
     ``action_mode`` (``"rate"`` if absent), ``eccentricity_rate``, ``hook_height_rate``,
-    ``eccentricity_range``, ``hook_height_range`` (a :class:`Setup`, an env, a baseline)."""
+    ``eccentricity_range``, ``hook_height_range`` (a :class:`Setup`, an env, a baseline's
+    ``mechanism``)."""
     axes = ((eccentricity, e_target, mechanism.eccentricity_rate, mechanism.eccentricity_range),
             (hook_height, h_target, mechanism.hook_height_rate, mechanism.hook_height_range))
     if getattr(mechanism, "action_mode", "rate") == "target":

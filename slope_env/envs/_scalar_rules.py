@@ -84,8 +84,9 @@ def place_mechanism(setup: Setup, eccentricity: float, hook_height: float):
 
 def move_mechanism(setup: Setup, eccentricity: float, hook_height: float, a0: float,
                    a1: float):
-    """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range,
-    placed (:func:`place_mechanism`)."""
+    """The mechanism after actions a0, a1 in [-1, 1]: rate-limited, clipped to its range
+    (or, with ``action_mode="target"``, moved toward the position they name), placed
+    (:func:`place_mechanism`)."""
     s = setup
     if s.action_mode == "target":  # toward the named position (:func:`._core.move_mechanism`)
         e = _toward(eccentricity, a0, s.eccentricity_range, s.eccentricity_rate)

@@ -103,3 +103,24 @@ def test_the_bound_is_the_rate_modes_and_its_actions_name_positions():
         total += float(env.step(a)[1])
     assert total == target.lower
     assert not np.allclose(target.actions, rate.actions)  # targets, not moves
+
+
+@pytest.mark.parametrize("env_id", ["SlopeTractionWide-v1", "SlopeTractionStable-v1"])
+def test_every_set_point_baseline_steers_alike_in_both_modes(env_id):
+    """A baseline's targets do not depend on what an action names: in either mode it
+    passes the same positions (to the float32 observation's rounding) and earns the same."""
+    from agents.controllers.baselines import BASELINES, make_baseline
+
+    for name in sorted(set(BASELINES) - {"random"}):
+        returns = []
+        for mode in ("rate", "target"):
+            env = gym.make(env_id, action_mode=mode, max_episode_steps=40)
+            agent = make_baseline(name, env)
+            obs, _ = env.reset(seed=1_000_003)
+            total, done = 0.0, False
+            while not done:
+                obs, r, terminated, truncated, _ = env.step(agent.predict(obs)[0])
+                total += float(r)
+                done = terminated or truncated
+            returns.append(total)
+        np.testing.assert_allclose(returns[1], returns[0], rtol=1e-5, atol=1e-6, err_msg=name)
