@@ -15,6 +15,7 @@
 # targets (docs/experiments.md, "Actions as position targets"):
 #   RECIPE=docs/experiments/ppo_target.yml ENV_KWARGS="action_mode=target" \
 #   SEEDS="0 1 2" NOMAP_GAMMAS="" bash scripts/anticipation_ablation.sh runs/target
+# TIMESTEPS replaces the recipe's budget (train.py --timesteps), e.g. TIMESTEPS=2000000.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY="${PYTHON:-.venv/bin/python}"
@@ -28,12 +29,14 @@ NOMAP="${NOMAP:-SlopeTractionAnticipationNoMap-v1}"
 RECIPE="${RECIPE:-docs/experiments/ppo_gamma.yml}"
 KWARGS=()
 if [ "${#ENV_KWARGS[@]}" -gt 0 ]; then KWARGS=(--env-kwargs "${ENV_KWARGS[@]}"); fi
+BUDGET=()
+if [ -n "${TIMESTEPS:-}" ]; then BUDGET=(--timesteps "$TIMESTEPS"); fi
 mkdir -p "$OUT"
 run() {  # run <variant> <id> <gamma>: train the seeds, then score them on the suite
     sed -e "s/^  gamma: .*/  gamma: $3/" -e "s/^SlopeTractionAnticipation-v0:/$2:/" \
         "$RECIPE" > "$OUT/ppo_$1.yml"
     "$PY" train.py --env "$2" --seed "${SEEDS[@]}" --output "$OUT/$1" --no-progress \
-        --hyperparams "$OUT/ppo_$1.yml" "${KWARGS[@]}"
+        --hyperparams "$OUT/ppo_$1.yml" "${BUDGET[@]}" "${KWARGS[@]}"
     "$PY" evaluate.py --env "$2" --model "$OUT/$1/ppo/$2"/seed_* --output "$OUT/eval_$1" \
         "${KWARGS[@]}"
 }
