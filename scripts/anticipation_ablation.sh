@@ -21,7 +21,7 @@ cd "$(dirname "$0")/.."
 PY="${PYTHON:-.venv/bin/python}"
 OUT="${1:-runs/anticipation_ablation}"
 read -r -a SEEDS <<< "${SEEDS:-0 1 2 3 4}"
-read -r -a GAMMAS <<< "${GAMMAS:-0 0.9}"
+read -r -a GAMMAS <<< "${GAMMAS-0 0.9}"  # GAMMAS="": none
 read -r -a NOMAP_GAMMAS <<< "${NOMAP_GAMMAS-0.9}"  # NOMAP_GAMMAS="": none
 read -r -a ENV_KWARGS <<< "${ENV_KWARGS:-}"
 MAP="${MAP:-SlopeTractionAnticipation-v1}"
