@@ -60,6 +60,8 @@ ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipationNoMap-v0": 0.0005,  # the same task, the map not observed
     "SlopeTractionAnticipation-v1": 0.001,
     "SlopeTractionAnticipationNoMap-v1": 0.001,
+    "SlopeTractionAnticipation-v2": 0.001,  # v1's episodes and rewards, actions as targets
+    "SlopeTractionAnticipationNoMap-v2": 0.001,
     "SlopeTractionEstimation-v0": 0.008,
     "SlopeTractionEnergy-v0": 0.0005,
     "SlopeTractionEnergy-v1": 0.004,
@@ -71,6 +73,8 @@ REACHABLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipationNoMap-v0": 0.0005,
     "SlopeTractionAnticipation-v1": 0.004,
     "SlopeTractionAnticipationNoMap-v1": 0.004,
+    "SlopeTractionAnticipation-v2": 0.004,
+    "SlopeTractionAnticipationNoMap-v2": 0.004,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in

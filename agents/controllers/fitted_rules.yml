@@ -158,6 +158,96 @@ rules:
         settled_steps: 14852}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionAnticipation-v2:
+    form: front_load_line
+    hook_height: 22.5
+    eccentricity_offset: [0.3136812533756869, -0.8735324908062043, 3.541078931413468, -6.428806484286499,
+      5.00989015373128]
+    eccentricity_slope: [0.03684835306310555, -0.033815109126851345]
+    fit:
+      seeds: [0, 767]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 198.056, mean_reward: 0.004964, share_below_f_W: 0.002788,
+        settled_steps: 12555}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 197.362, mean_reward: 0.004936, share_below_f_W: 0.00269,
+        settled_steps: 12638}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 197.033, mean_reward: 0.004923, share_below_f_W: 0.002525,
+        settled_steps: 12672}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 198.706, mean_reward: 0.005001, share_below_f_W: 0.00157,
+        settled_steps: 12735}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 198.087, mean_reward: 0.004975, share_below_f_W: 0.001486,
+        settled_steps: 12788}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 197.746, mean_reward: 0.004961, share_below_f_W: 0.00148,
+        settled_steps: 12834}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 199.369, mean_reward: 0.005036, share_below_f_W: 0.001944,
+        settled_steps: 12862}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 198.834, mean_reward: 0.005013, share_below_f_W: 0.001627,
+        settled_steps: 12904}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 198.521, mean_reward: 0.005, share_below_f_W: 0.001545,
+        settled_steps: 12944}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 200.079, mean_reward: 0.00506, share_below_f_W: 0.012217,
+        settled_steps: 13015}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 199.63, mean_reward: 0.005044, share_below_f_W: 0.00958,
+        settled_steps: 13048}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 199.312, mean_reward: 0.005032, share_below_f_W: 0.00796,
+        settled_steps: 13065}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 200.76, mean_reward: 0.005053, share_below_f_W: 0.025977,
+        settled_steps: 13127}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 200.385, mean_reward: 0.005044, share_below_f_W: 0.024138,
+        settled_steps: 13174}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 200.071, mean_reward: 0.005036, share_below_f_W: 0.021906,
+        settled_steps: 13193}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 201.456, mean_reward: 0.005021, share_below_f_W: 0.041954,
+        settled_steps: 13205}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 201.121, mean_reward: 0.005017, share_below_f_W: 0.038778,
+        settled_steps: 13229}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 200.856, mean_reward: 0.005013, share_below_f_W: 0.03641,
+        settled_steps: 13238}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 202.14, mean_reward: 0.004961, share_below_f_W: 0.062392,
+        settled_steps: 13287}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 201.907, mean_reward: 0.004962, share_below_f_W: 0.059862,
+        settled_steps: 13314}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 201.647, mean_reward: 0.004963, share_below_f_W: 0.056324,
+        settled_steps: 13298}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 202.81, mean_reward: 0.004866, share_below_f_W: 0.091124,
+        settled_steps: 13509}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 202.645, mean_reward: 0.00487, share_below_f_W: 0.088614,
+        settled_steps: 13508}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 202.532, mean_reward: 0.004873, share_below_f_W: 0.086934,
+        settled_steps: 13516}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 203.452, mean_reward: 0.004709, share_below_f_W: 0.132465,
+        settled_steps: 13664}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 203.255, mean_reward: 0.004722, share_below_f_W: 0.12606,
+        settled_steps: 13676}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 203.136, mean_reward: 0.004729, share_below_f_W: 0.122753,
+        settled_steps: 13686}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 203.479, mean_reward: 0.004528, share_below_f_W: 0.159597,
+        settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 203.362, mean_reward: 0.004539, share_below_f_W: 0.154339,
+        settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 203.281, mean_reward: 0.004546, share_below_f_W: 0.15253,
+        settled_steps: 13912}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 202.982, mean_reward: 0.004354, share_below_f_W: 0.172882,
+        settled_steps: 14212}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 202.799, mean_reward: 0.004372, share_below_f_W: 0.165013,
+        settled_steps: 14211}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 202.648, mean_reward: 0.004387, share_below_f_W: 0.160034,
+        settled_steps: 14222}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 202.181, mean_reward: 0.004161, share_below_f_W: 0.178022,
+        settled_steps: 14560}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 201.978, mean_reward: 0.004183, share_below_f_W: 0.170487,
+        settled_steps: 14570}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 201.754, mean_reward: 0.004205, share_below_f_W: 0.164232,
+        settled_steps: 14583}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 201.27, mean_reward: 0.003921, share_below_f_W: 0.180228,
+        settled_steps: 14809}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 200.783, mean_reward: 0.003973, share_below_f_W: 0.166127,
+        settled_steps: 14826}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.606, mean_reward: 0.004077, share_below_f_W: 0.141664,
+        settled_steps: 14852}
+      episodes_per_round: 256
+      env_kwargs: {}
   SlopeTractionAnticipationNoMap-v0:
     form: front_load_line
     hook_height: 22.5
@@ -215,6 +305,96 @@ rules:
     eccentricity_offset: [0.3136812533888951, -0.873532490868709, 3.5410789319702882, -6.428806486309969,
       5.009890156253346]
     eccentricity_slope: [0.03684835305607695, -0.033815109113107686]
+    fit:
+      seeds: [0, 767]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 198.056, mean_reward: 0.004964, share_below_f_W: 0.002788,
+        settled_steps: 12555}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 197.362, mean_reward: 0.004936, share_below_f_W: 0.00269,
+        settled_steps: 12638}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 197.033, mean_reward: 0.004923, share_below_f_W: 0.002525,
+        settled_steps: 12672}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 198.706, mean_reward: 0.005001, share_below_f_W: 0.00157,
+        settled_steps: 12735}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 198.087, mean_reward: 0.004975, share_below_f_W: 0.001486,
+        settled_steps: 12788}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 197.746, mean_reward: 0.004961, share_below_f_W: 0.00148,
+        settled_steps: 12834}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 199.369, mean_reward: 0.005036, share_below_f_W: 0.001944,
+        settled_steps: 12862}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 198.834, mean_reward: 0.005013, share_below_f_W: 0.001627,
+        settled_steps: 12904}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 198.521, mean_reward: 0.005, share_below_f_W: 0.001545,
+        settled_steps: 12944}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 200.079, mean_reward: 0.00506, share_below_f_W: 0.012217,
+        settled_steps: 13015}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 199.63, mean_reward: 0.005044, share_below_f_W: 0.00958,
+        settled_steps: 13048}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 199.312, mean_reward: 0.005032, share_below_f_W: 0.00796,
+        settled_steps: 13065}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 200.76, mean_reward: 0.005053, share_below_f_W: 0.025977,
+        settled_steps: 13127}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 200.385, mean_reward: 0.005044, share_below_f_W: 0.024138,
+        settled_steps: 13174}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 200.071, mean_reward: 0.005036, share_below_f_W: 0.021906,
+        settled_steps: 13193}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 201.456, mean_reward: 0.005021, share_below_f_W: 0.041954,
+        settled_steps: 13205}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 201.121, mean_reward: 0.005017, share_below_f_W: 0.038778,
+        settled_steps: 13229}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 200.856, mean_reward: 0.005013, share_below_f_W: 0.03641,
+        settled_steps: 13238}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 202.14, mean_reward: 0.004961, share_below_f_W: 0.062392,
+        settled_steps: 13287}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 201.907, mean_reward: 0.004962, share_below_f_W: 0.059862,
+        settled_steps: 13314}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 201.647, mean_reward: 0.004963, share_below_f_W: 0.056324,
+        settled_steps: 13298}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 202.81, mean_reward: 0.004866, share_below_f_W: 0.091124,
+        settled_steps: 13509}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 202.645, mean_reward: 0.00487, share_below_f_W: 0.088614,
+        settled_steps: 13508}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 202.532, mean_reward: 0.004873, share_below_f_W: 0.086934,
+        settled_steps: 13516}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 203.452, mean_reward: 0.004709, share_below_f_W: 0.132465,
+        settled_steps: 13664}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 203.255, mean_reward: 0.004722, share_below_f_W: 0.12606,
+        settled_steps: 13676}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 203.136, mean_reward: 0.004729, share_below_f_W: 0.122753,
+        settled_steps: 13686}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 203.479, mean_reward: 0.004528, share_below_f_W: 0.159597,
+        settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 203.362, mean_reward: 0.004539, share_below_f_W: 0.154339,
+        settled_steps: 13885}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 203.281, mean_reward: 0.004546, share_below_f_W: 0.15253,
+        settled_steps: 13912}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 202.982, mean_reward: 0.004354, share_below_f_W: 0.172882,
+        settled_steps: 14212}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 202.799, mean_reward: 0.004372, share_below_f_W: 0.165013,
+        settled_steps: 14211}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 202.648, mean_reward: 0.004387, share_below_f_W: 0.160034,
+        settled_steps: 14222}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 202.181, mean_reward: 0.004161, share_below_f_W: 0.178022,
+        settled_steps: 14560}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 201.978, mean_reward: 0.004183, share_below_f_W: 0.170487,
+        settled_steps: 14570}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 201.754, mean_reward: 0.004205, share_below_f_W: 0.164232,
+        settled_steps: 14583}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 201.27, mean_reward: 0.003921, share_below_f_W: 0.180228,
+        settled_steps: 14809}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 200.783, mean_reward: 0.003973, share_below_f_W: 0.166127,
+        settled_steps: 14826}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.606, mean_reward: 0.004077, share_below_f_W: 0.141664,
+        settled_steps: 14852}
+      episodes_per_round: 256
+      env_kwargs: {}
+  SlopeTractionAnticipationNoMap-v2:
+    form: front_load_line
+    hook_height: 22.5
+    eccentricity_offset: [0.3136812533756869, -0.8735324908062043, 3.541078931413468, -6.428806484286499,
+      5.00989015373128]
+    eccentricity_slope: [0.03684835306310555, -0.033815109126851345]
     fit:
       seeds: [0, 767]
       max_share_below_f_W: null

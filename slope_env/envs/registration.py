@@ -80,6 +80,20 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionAnticipationNoMap-v1": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
                                           "hook_height_rate": 0.5,
                                           "front_load_penalty_slope": 5.0},
+    # anticipation v2: v1 with actions as position targets (action_mode="target": an action
+    # names where the mechanism heads at its rates, not the move), so a policy's exploration
+    # noise no longer integrates into the position; the same reachable positions, rewards
+    # and bound as v1 (docs/experiments.md, "Actions as position targets": PPO learns the
+    # slow mechanism about four times faster).
+    "SlopeTractionAnticipation-v2": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                     "hook_height_rate": 0.5,
+                                     "front_load_penalty_slope": 5.0,
+                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
+                                     "preview_noise": 0.002, "action_mode": "target"},
+    "SlopeTractionAnticipationNoMap-v2": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
+                                          "hook_height_rate": 0.5,
+                                          "front_load_penalty_slope": 5.0,
+                                          "action_mode": "target"},
     # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
     # noise) and a clinometer fifteen times noisier (0.03 rad).
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
@@ -106,7 +120,7 @@ ENV_IDS: dict[str, dict] = {
 
 #: capability -> the id of the experiment that isolates it (docs/experiments.md).
 EXPERIMENTS: dict[str, str] = {
-    "anticipation": "SlopeTractionAnticipation-v1",
+    "anticipation": "SlopeTractionAnticipation-v2",
     "estimation": "SlopeTractionEstimation-v0",
     "energy": "SlopeTractionEnergy-v1",
     "generalisation": "SlopeTractionHeldOutSoil-v0",
@@ -141,6 +155,9 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # (1.808) stay below it
     "SlopeTractionAnticipation-v1": 2.07,
     "SlopeTractionAnticipationNoMap-v1": 2.07,
+    # v2: v1's episodes, rewards and bound (only what an action names differs)
+    "SlopeTractionAnticipation-v2": 2.07,
+    "SlopeTractionAnticipationNoMap-v2": 2.07,
     # energy: 0.99 of the way from the untuned vehicle (-6.418: its reward carries the
     # (1 − i) of the drawbar work) to the replayed lower value (4.7096 mean return; python
     # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured

@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import slope_env  # noqa: F401
+from slope_env.envs import action_toward
 from slope_env.envs.registration import ENV_IDS
 from slope_env.hindsight import BoundError, hindsight_bound
 from slope_env.hindsight.bound import bound_trajectories, replay
@@ -73,17 +74,27 @@ def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_score_scale(bou
         request.applymarker(pytest.mark.xfail(
             strict=True, reason="the upper side prices moves between touching cells at 0"))
     for b in bounds:
-        held, _ = _run(env_id, b.seed, lambda t, obs, env: np.zeros(2))
+        held, _ = _run(env_id, b.seed, _hold)
         assert b.lower <= b.upper
         assert b.gap <= 1e-3 * (b.lower - held), (b.seed, b.lower, b.upper, held)
 
 
+def _toward(env, e_target: float, h_target: float) -> np.ndarray:
+    """The action that moves the mechanism toward (e, H) at its rates, in the env's action
+    mode (a move or a position target)."""
+    base = env.unwrapped
+    return action_toward(base, base.eccentricity, base.hook_height, e_target, h_target)
+
+
+def _hold(t, obs, env):
+    """The mechanism held where it is."""
+    return _toward(env, env.unwrapped.eccentricity, env.unwrapped.hook_height)
+
+
 def _greedy_on_table(t, obs, env):
     """Move towards the task's own per-step optimum at the observed slope and slip."""
-    base = env.unwrapped
-    e_opt, h_opt, _ = base.task_optimum(float(obs[0]), float(obs[1]))
-    return np.array([(float(e_opt) - obs[2]) / base.eccentricity_rate,
-                     (float(h_opt) - obs[3]) / base.hook_height_rate])
+    e_opt, h_opt, _ = env.unwrapped.task_optimum(float(obs[0]), float(obs[1]))
+    return _toward(env, float(e_opt), float(h_opt))
 
 
 def _reachable_greedy(t, obs, env):
@@ -97,14 +108,10 @@ def _reachable_greedy(t, obs, env):
 
 def _paper_rule(t, obs, env):
     """e = 1/6 and H = 35 cm (the paper's optimum design), within the mechanism's range."""
-    base = env.unwrapped
-    e = min(1.0 / 6.0, base.eccentricity_range[1])
-    return np.array([(e - obs[2]) / base.eccentricity_rate,
-                     (35.0 - obs[3]) / base.hook_height_rate])
+    return _toward(env, min(1.0 / 6.0, env.unwrapped.eccentricity_range[1]), 35.0)
 
 
-@pytest.mark.parametrize("policy", [_greedy_on_table, _reachable_greedy, _paper_rule,
-                                    lambda t, obs, env: np.zeros(2)],
+@pytest.mark.parametrize("policy", [_greedy_on_table, _reachable_greedy, _paper_rule, _hold],
                          ids=["greedy", "reachable_greedy", "paper_rule", "hold"])
 def test_no_controller_returns_more_than_the_upper_value(bounded, policy):
     env_id, bounds = bounded

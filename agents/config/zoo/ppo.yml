@@ -85,6 +85,15 @@ SlopeTractionAnticipation-v1:
   <<: *experiment
 SlopeTractionAnticipationNoMap-v1:
   <<: *experiment
+# v2 (actions as position targets): docs/experiments/ppo_target.yml, the recipe of the
+# anticipation ablation with targets (docs/experiments.md)
+SlopeTractionAnticipation-v2: &target
+  <<: *experiment
+  gamma: 0.9
+  gae_lambda: 0.9
+  learning_rate: lin_1e-3
+SlopeTractionAnticipationNoMap-v2:
+  <<: *target
 SlopeTractionEnergy-v0:
   <<: *experiment
 SlopeTractionEnergy-v1:

@@ -51,6 +51,10 @@ SlopeTractionAnticipation-v1:
   <<: *experiment
 SlopeTractionAnticipationNoMap-v1:
   <<: *experiment
+SlopeTractionAnticipation-v2:
+  <<: *experiment
+SlopeTractionAnticipationNoMap-v2:
+  <<: *experiment
 SlopeTractionEnergy-v0:
   <<: *experiment
 SlopeTractionEnergy-v1:
