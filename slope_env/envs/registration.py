@@ -23,6 +23,10 @@ _VECTOR_ENTRY = "slope_env.envs.vector:SlopeTractionVectorEnv"
 _HINGED = {"eccentricity_range": (-0.30, 0.30), "hook_height_range": (0.0, 60.0),
            "front_load_fraction": 0.2, "front_load_tolerance": 0.0,
            "front_load_penalty_slope": 1.0, "terminate_on_infeasible": False}
+# anticipation v1's actuators and hinge (below), and the terrain map its preview reads
+_SLOW = {**_HINGED, "eccentricity_rate": 1.0 / 600.0, "hook_height_rate": 0.5,
+         "front_load_penalty_slope": 5.0}
+_PREVIEW = {"preview_distances": (50.0, 100.0, 200.0, 400.0), "preview_noise": 0.002}
 
 #: id -> constructor keywords.
 ENV_IDS: dict[str, dict] = {
@@ -72,28 +76,15 @@ ENV_IDS: dict[str, dict] = {
     # of f W), so a mechanism that follows the slope it stands on can neither catch up with
     # the terrain nor compensate the slow ballast with the hook, and arriving late at the
     # limit costs (docs/experiments.md, "Anticipation": the search that chose them).
-    "SlopeTractionAnticipation-v1": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
-                                     "hook_height_rate": 0.5,
-                                     "front_load_penalty_slope": 5.0,
-                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
-                                     "preview_noise": 0.002},
-    "SlopeTractionAnticipationNoMap-v1": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
-                                          "hook_height_rate": 0.5,
-                                          "front_load_penalty_slope": 5.0},
+    "SlopeTractionAnticipation-v1": {**_SLOW, **_PREVIEW},
+    "SlopeTractionAnticipationNoMap-v1": {**_SLOW},
     # anticipation v2: v1 with actions as position targets (action_mode="target": an action
     # names where the mechanism heads at its rates, not the move), so a policy's exploration
     # noise no longer integrates into the position; the same reachable positions, rewards
     # and bound as v1 (docs/experiments.md, "Actions as position targets": PPO learns the
     # slow mechanism about four times faster).
-    "SlopeTractionAnticipation-v2": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
-                                     "hook_height_rate": 0.5,
-                                     "front_load_penalty_slope": 5.0,
-                                     "preview_distances": (50.0, 100.0, 200.0, 400.0),
-                                     "preview_noise": 0.002, "action_mode": "target"},
-    "SlopeTractionAnticipationNoMap-v2": {**_HINGED, "eccentricity_rate": 1.0 / 600.0,
-                                          "hook_height_rate": 0.5,
-                                          "front_load_penalty_slope": 5.0,
-                                          "action_mode": "target"},
+    "SlopeTractionAnticipation-v2": {**_SLOW, **_PREVIEW, "action_mode": "target"},
+    "SlopeTractionAnticipationNoMap-v2": {**_SLOW, "action_mode": "target"},
     # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
     # noise) and a clinometer fifteen times noisier (0.03 rad).
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
