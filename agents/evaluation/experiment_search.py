@@ -139,7 +139,8 @@ def lower_returns(env_id: str, kwargs: dict[str, Any], seeds: np.ndarray,
     hindsight_bound`)."""
     from slope_env.hindsight import hindsight_bound
 
-    return np.array([b.lower for b in hindsight_bound(env_id, seeds, kwargs, per_rate)])
+    bounds = hindsight_bound(env_id, seeds, kwargs, per_rate, tightened=False)
+    return np.array([b.lower for b in bounds])
 
 
 def _energies(agent_name: str, episodes: list[Any]) -> dict[str, float]:

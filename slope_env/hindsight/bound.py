@@ -15,6 +15,7 @@ No controller's return on the episode can exceed ``upper``; ``lower`` is reached
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 import os
@@ -161,14 +162,25 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
 #: the cells a path above the replayed return can pass are split until a rate spans at
 #: least this many (docs/bound.md).
 UPPER_STEPS_PER_RATE = 8
+#: The summed gap :func:`hindsight_bound` tightens a set of episodes' bound to, as a share
+#: of the magnitude of their summed lower value (the issue's target, docs/bound.md): while
+#: the set is over it, its widest-gap episodes get a second upper search at
+#: :data:`FINE_UPPER_STEPS_PER_RATE` (about half the gap, 3.4 times the CPU: measured on
+#: anticipation v1's widest episodes).
+GAP_TARGET = 1e-3
+FINE_UPPER_STEPS_PER_RATE = 16
+#: A round of :func:`tighten` that closes less than this share of the gaps it searched
+#: ends it (the gap is then not the cells' size, as on energy v0's priced moves).
+MIN_CLOSED_SHARE = 0.25
 
 
-def upper_factors(setup: Any, cells: Lattice) -> tuple[int, int]:
-    """How many times the upper side's second search splits each axis of ``cells``
-    (:data:`UPPER_STEPS_PER_RATE`)."""
+def upper_factors(setup: Any, cells: Lattice, steps_per_rate: int = UPPER_STEPS_PER_RATE
+                  ) -> tuple[int, int]:
+    """How many times the upper side's second search splits each axis of ``cells`` so
+    that a rate spans at least ``steps_per_rate`` steps."""
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     steps = (float(np.min(np.diff(cells.eccentricity))), float(np.min(np.diff(cells.hook_height))))
-    return tuple(max(1, math.ceil(UPPER_STEPS_PER_RATE * step / rate - 1e-9))
+    return tuple(max(1, math.ceil(steps_per_rate * step / rate - 1e-9))
                  for rate, step in zip(rates, steps, strict=True))
 
 
@@ -178,17 +190,18 @@ CHUNK_BYTES = 600 * 2**20
 
 
 def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
-                       per_rate: tuple[int, int] | None = None, chunk: int = 4
-                       ) -> list[EpisodeBound]:
+                       per_rate: tuple[int, int] | None = None, chunk: int = 4,
+                       upper_steps: int = UPPER_STEPS_PER_RATE) -> list[EpisodeBound]:
     """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes, ``chunk``
-    at a time (fewer where :data:`CHUNK_BYTES` asks)."""
+    at a time (fewer where :data:`CHUNK_BYTES` asks), the upper side's second search at
+    ``upper_steps`` lattice steps per rate (:func:`upper_factors`)."""
     setup = setup_of(env)
     lattice = lattice_for(setup, per_rate)
     cells = lattice_for(setup, per_rate, cells=True)
     same = (np.array_equal(cells.eccentricity, lattice.eccentricity)
             and np.array_equal(cells.hook_height, lattice.hook_height))
     budget = budget_of(setup)
-    factors = upper_factors(setup, cells)
+    factors = upper_factors(setup, cells, upper_steps)
     fine = None if factors == (1, 1) else subdivide(
         setup.grid, cells, factors, (setup.eccentricity_rate, setup.hook_height_rate),
         lattice_slack(setup))
@@ -331,32 +344,90 @@ def bound_workers(n_episodes: int) -> int:
 
 
 def _bound_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-                per_rate: tuple[int, int] | None) -> list[EpisodeBound]:
-    """One process's share (:func:`hindsight_bound` with ``workers=1``)."""
-    return hindsight_bound(env_id, seeds, env_kwargs, per_rate, workers=1)
+                per_rate: tuple[int, int] | None, upper_steps: int) -> list[EpisodeBound]:
+    """One process's share of :func:`_bound`."""
+    env = make_episode_env(env_id, env_kwargs)
+    try:
+        setup_of(env)
+        return bound_trajectories(env, record_trajectories(env, seeds), per_rate,
+                                  upper_steps=upper_steps)
+    finally:
+        env.close()
+
+
+def _bound(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
+           per_rate: tuple[int, int] | None, workers: int, upper_steps: int
+           ) -> list[EpisodeBound]:
+    """Each episode's bound, searched on its own, the episodes shared by ``workers``
+    processes (so the result is the same however they are shared)."""
+    if workers > 1 and len(seeds) > 1:
+        parts = [list(p) for p in np.array_split(np.array(seeds), min(workers, len(seeds)))]
+        context = multiprocessing.get_context("spawn")  # no state of this process shared
+        with ProcessPoolExecutor(len(parts), mp_context=context) as pool:
+            done = pool.map(_bound_part, [env_id] * len(parts), parts,
+                            [env_kwargs] * len(parts), [per_rate] * len(parts),
+                            [upper_steps] * len(parts))
+            return [b for part in done for b in part]
+    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps)
+
+
+def summed_gap_share(bounds: Sequence[EpisodeBound]) -> float:
+    """The summed gap of ``bounds`` as a share of the magnitude of their summed lower
+    value (inf where that is 0 and the gap is not)."""
+    gap = math.fsum(b.gap for b in bounds)
+    lower = abs(math.fsum(b.lower for b in bounds))
+    return gap / lower if lower > 0 else (0.0 if gap <= 0 else math.inf)
+
+
+def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int, int] | None,
+            workers: int, bounds: list[EpisodeBound]) -> list[EpisodeBound]:
+    """``bounds`` with the upper values of their widest-gap episodes searched again at
+    :data:`FINE_UPPER_STEPS_PER_RATE`, widest first, until the summed gap is within
+    :data:`GAP_TARGET` of the summed return or every episode has been searched again.
+    Each round takes the widest episodes whose gaps sum to three times the excess (a
+    finer search about halves a gap); which ones depends on the gaps alone, not on
+    ``workers`` (the processes they are shared by). A round that closes less than
+    :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An episode keeps the lower
+    of its two upper values and the higher of its two replayed lower values (each is a
+    bound on its own)."""
+    bounds = list(bounds)
+    left = list(range(len(bounds)))
+    while left and summed_gap_share(bounds) > GAP_TARGET:
+        excess = (math.fsum(b.gap for b in bounds)
+                  - GAP_TARGET * abs(math.fsum(b.lower for b in bounds)))
+        left.sort(key=lambda k: -bounds[k].gap)
+        take, covered = [], 0.0
+        for k in left:
+            if covered >= 3.0 * excess:
+                break
+            take.append(k)
+            covered += bounds[k].gap
+        left = left[len(take):]
+        finer = _bound(env_id, [bounds[k].seed for k in take], env_kwargs, per_rate,
+                       workers, FINE_UPPER_STEPS_PER_RATE)
+        for k, b in zip(take, finer, strict=True):
+            old = bounds[k]
+            best = b if b.lower > old.lower else old
+            bounds[k] = dataclasses.replace(best, upper=min(old.upper, b.upper))
+        closed = covered - math.fsum(bounds[k].gap for k in take)
+        if closed < MIN_CLOSED_SHARE * covered:
+            break  # the gap is not the cells' size: a finer search does not close it
+    return bounds
 
 
 def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | None = None,
-                    per_rate: tuple[int, int] | None = None, workers: int | None = None
-                    ) -> list[EpisodeBound]:
+                    per_rate: tuple[int, int] | None = None, workers: int | None = None,
+                    tightened: bool = True) -> list[EpisodeBound]:
     """The hindsight bound of the episode of each seed of ``gymnasium.make(env_id,
-    **env_kwargs)`` (see the module docstring). ``workers``: processes to share the
-    episodes (None: :func:`bound_workers`); each episode is searched on its own, so the
-    result is the same however they are shared."""
+    **env_kwargs)`` (see the module docstring), tightened to :data:`GAP_TARGET` of the
+    summed return where a finer upper search can (:func:`tighten`: the upper values of a
+    set's widest-gap episodes depend on which episodes the set holds; every value is a
+    bound; ``tightened=False``: the first pass alone, as where only the lower values are
+    wanted). ``workers``: processes to share the episodes (None: :func:`bound_workers`);
+    the result is the same however they are shared."""
     seeds = [int(s) for s in seeds]
     n = bound_workers(len(seeds)) if workers is None else int(workers)
     if n < 1:
         raise ValueError(f"workers={workers!r}: expected a whole number >= 1 (or None)")
-    if n > 1 and len(seeds) > 1:
-        parts = [list(p) for p in np.array_split(np.array(seeds), min(n, len(seeds)))]
-        context = multiprocessing.get_context("spawn")  # no state of this process shared
-        with ProcessPoolExecutor(len(parts), mp_context=context) as pool:
-            done = pool.map(_bound_part, [env_id] * len(parts), parts,
-                            [env_kwargs] * len(parts), [per_rate] * len(parts))
-            return [b for part in done for b in part]
-    env = make_episode_env(env_id, env_kwargs)
-    try:
-        setup_of(env)
-        return bound_trajectories(env, record_trajectories(env, seeds), per_rate)
-    finally:
-        env.close()
+    bounds = _bound(env_id, seeds, env_kwargs, per_rate, n, UPPER_STEPS_PER_RATE)
+    return tighten(env_id, env_kwargs, per_rate, n, bounds) if tightened else bounds

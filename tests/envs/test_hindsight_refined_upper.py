@@ -89,3 +89,47 @@ def test_the_anticipation_gap_is_within_a_thousandth_of_the_return(env_id):
     gap = sum(b.upper for b in bounds) - lower
     assert all(b.lower <= b.upper for b in bounds)
     assert gap <= 1e-3 * abs(lower)
+
+
+def test_a_set_over_the_gap_target_has_its_widest_episodes_searched_finer(monkeypatch):
+    """``hindsight_bound`` tightens a set whose summed gap is over ``GAP_TARGET``: the
+    widest-gap episodes, widest first, get the upper value of the finer second search
+    (each keeps the lower of its two upper values); their lower values and action
+    sequences stay; a set within the target is left as it is."""
+    from slope_env.hindsight import bound
+
+    env_id, kwargs = "SlopeTractionStable-v1", {"max_episode_steps": 30}
+    seeds = [1_000_000 + k for k in range(3)]
+    first = hindsight_bound(env_id, seeds, kwargs, workers=1, tightened=False)
+    env = gym.make(env_id, **kwargs)
+    finer = bound_trajectories(env, record_trajectories(env, seeds),
+                               upper_steps=bound.FINE_UPPER_STEPS_PER_RATE)
+    env.close()
+    best = [min(a.upper, b.upper) for a, b in zip(first, finer, strict=True)]
+    assert all(b.gap > 0 for b in first)
+    assert any(u < a.upper for u, a in zip(best, first, strict=True))  # finer is tighter
+
+    def bound_at(target):
+        monkeypatch.setattr(bound, "GAP_TARGET", target)
+        out = hindsight_bound(env_id, seeds, kwargs, workers=1)
+        for k, b in enumerate(out):
+            assert (b.seed, b.lower) == (seeds[k], first[k].lower)
+            np.testing.assert_array_equal(b.actions, first[k].actions)
+            assert b.upper in (first[k].upper, best[k])
+        return [b.upper for b in out]
+
+    assert bound_at(1.0) == [b.upper for b in first]  # within the target: as it was
+    assert bound_at(0.0) == best  # every episode searched again
+    # a target just under the set's share: the widest episode first, until it is met
+    widest = max(range(len(first)), key=lambda k: first[k].gap)
+    lower = abs(sum(b.lower for b in first))
+    target = (sum(b.gap for b in first) - 0.2 * first[widest].gap) / lower
+    uppers = bound_at(target)
+    assert uppers[widest] == best[widest]
+    closed = first[widest].upper - best[widest]
+    if closed >= bound.MIN_CLOSED_SHARE * first[widest].gap:  # else the first round ends it
+        assert sum(uppers) - sum(b.lower for b in first) <= target * lower or uppers == best
+    # a round that closes too little of what it searched is the last
+    monkeypatch.setattr(bound, "MIN_CLOSED_SHARE", 2.0)
+    assert bound_at(target) == [best[k] if k == widest else b.upper
+                                for k, b in enumerate(first)]
