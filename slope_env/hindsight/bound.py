@@ -172,6 +172,9 @@ FINE_UPPER_STEPS_PER_RATE = 16
 #: A round of :func:`tighten` that closes less than this share of the gaps it searched
 #: ends it (the gap is then not the cells' size, as on energy v0's priced moves).
 MIN_CLOSED_SHARE = 0.25
+#: The most episodes one round of :func:`tighten` searches again (so that a gap a finer
+#: search does not close costs one round of this many, not the whole set).
+EPISODES_PER_ROUND = 8
 
 
 def upper_factors(setup: Any, cells: Lattice, steps_per_rate: int = UPPER_STEPS_PER_RATE
@@ -385,11 +388,11 @@ def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int,
     :data:`FINE_UPPER_STEPS_PER_RATE`, widest first, until the summed gap is within
     :data:`GAP_TARGET` of the summed return or every episode has been searched again.
     Each round takes the widest episodes whose gaps sum to three times the excess (a
-    finer search about halves a gap); which ones depends on the gaps alone, not on
-    ``workers`` (the processes they are shared by). A round that closes less than
-    :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An episode keeps the lower
-    of its two upper values and the higher of its two replayed lower values (each is a
-    bound on its own)."""
+    finer search about halves a gap), at most :data:`EPISODES_PER_ROUND`; which ones
+    depends on the gaps alone, not on ``workers`` (the processes they are shared by). A
+    round that closes less than :data:`MIN_CLOSED_SHARE` of the gaps it searched is the
+    last. An episode keeps the lower of its two upper values and the higher of its two
+    replayed lower values (each is a bound on its own)."""
     bounds = list(bounds)
     left = list(range(len(bounds)))
     while left and summed_gap_share(bounds) > GAP_TARGET:
@@ -398,7 +401,7 @@ def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int,
         left.sort(key=lambda k: -bounds[k].gap)
         take, covered = [], 0.0
         for k in left:
-            if covered >= 3.0 * excess:
+            if covered >= 3.0 * excess or len(take) == EPISODES_PER_ROUND:
                 break
             take.append(k)
             covered += bounds[k].gap
