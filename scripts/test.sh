@@ -8,4 +8,4 @@ VENV="${VENV:-.venv}"
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check "torch==2.13.0" -e ".[dev]"
 "$VENV/bin/ruff" check .
-"$VENV/bin/python" -m pytest -q -n 2 --dist loadscope -p no:cacheprovider
+"$VENV/bin/python" -m pytest -q -n 2 --dist loadscope -p no:cacheprovider --durations=25
