@@ -189,8 +189,10 @@ def learner_model(matrix: Matrix, trial: dict[str, Any], out: Path) -> Path:
 
 
 #: How close a replayed episode must come to its record (a replay in a pool of another
-#: size may round the policy's last bits differently; a forged number is far off).
-REPLAY_RTOL, REPLAY_ATOL = 1e-6, 1e-6
+#: size may round the policy's last bits differently, and a policy that reads the
+#: mechanism's position carries the difference on: seen 6e-6 on a return of -0.6 from A2C
+#: on `SlopeTractionAnticipation-v2`, 2026-12-22; a forged number is far off).
+REPLAY_RTOL, REPLAY_ATOL = 1e-5, 1e-4
 
 
 def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
