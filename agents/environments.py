@@ -47,11 +47,8 @@ TRAINING_ENV_KWARGS: dict[str, dict[str, Any]] = {
 # The sequential experiments (what is done now pays later): a learner trains on the
 # task's own 200-step episodes.
 TRAINING_ENV_KWARGS.update({env_id: {} for env_id in EXPERIMENTS.values()})
-TRAINING_ENV_KWARGS.update({"SlopeTractionAnticipation-v0": {},
-                           "SlopeTractionAnticipationNoMap-v0": {},
-                           "SlopeTractionAnticipationNoMap-v1": {},
-                           "SlopeTractionAnticipation-v1": {},
-                           "SlopeTractionAnticipationNoMap-v2": {}})
+TRAINING_ENV_KWARGS.update({env_id: {} for env_id in ENV_IDS
+                           if env_id.startswith("SlopeTractionAnticipation")})
 # Generalisation: the random-soil task's training distribution on its training soils (pool
 # seed 0, SlopeTractionRandomSoil-v0's); the id as registered draws the held-out pool.
 TRAINING_ENV_KWARGS[EXPERIMENTS["generalisation"]] = dict(_TRAINING_DISTRIBUTION,

@@ -23,6 +23,7 @@ import numpy as np
 
 from agents.evaluation.suite import suite_seeds
 from slope_env.envs import action_toward
+from slope_env.hindsight import hindsight_bound
 from slope_env.hindsight.bound import episodes_of, lattice_for, setup_of
 from slope_env.hindsight.dp import Episodes, budget_of, lower, surfaces
 from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
@@ -69,8 +70,6 @@ def window_returns(env, seed: int, windows: list[int]) -> dict[int, float]:
 
 
 def main(env_id: str, n_episodes: int, windows: list[int]) -> None:
-    from slope_env.hindsight import hindsight_bound
-
     env = make_episode_env(env_id)
     seeds = [int(s) for s in suite_seeds(100)[:n_episodes]]
     paper = 0.0

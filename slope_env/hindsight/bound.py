@@ -391,8 +391,9 @@ def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int,
     finer search about halves a gap), at most :data:`EPISODES_PER_ROUND`; which ones
     depends on the gaps alone, not on ``workers`` (the processes they are shared by). A
     round that closes less than :data:`MIN_CLOSED_SHARE` of the gaps it searched is the
-    last. An episode keeps the lower of its two upper values and the higher of its two
-    replayed lower values (each is a bound on its own)."""
+    last. An episode keeps the lower of its two upper values (each is a bound on its own)
+    and its replayed lower value (the node search does not depend on the upper side's
+    lattice)."""
     bounds = list(bounds)
     left = list(range(len(bounds)))
     while left and summed_gap_share(bounds) > GAP_TARGET:
@@ -409,9 +410,7 @@ def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int,
         finer = _bound(env_id, [bounds[k].seed for k in take], env_kwargs, per_rate,
                        workers, FINE_UPPER_STEPS_PER_RATE)
         for k, b in zip(take, finer, strict=True):
-            old = bounds[k]
-            best = b if b.lower > old.lower else old
-            bounds[k] = dataclasses.replace(best, upper=min(old.upper, b.upper))
+            bounds[k] = dataclasses.replace(bounds[k], upper=min(bounds[k].upper, b.upper))
         closed = covered - math.fsum(bounds[k].gap for k in take)
         if closed < MIN_CLOSED_SHARE * covered:
             break  # the gap is not the cells' size: a finer search does not close it
