@@ -62,6 +62,9 @@ ORACLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipationNoMap-v1": 0.001,
     "SlopeTractionAnticipation-v2": 0.001,  # v1's episodes and rewards, actions as targets
     "SlopeTractionAnticipationNoMap-v2": 0.001,
+    # v3 (returns -22.66 at 0.012 W against -22.70 at 0.008, -22.98 at 0.016, 32 seeds)
+    "SlopeTractionAnticipation-v3": 0.012,
+    "SlopeTractionAnticipationNoMap-v3": 0.012,
     "SlopeTractionEstimation-v0": 0.008,
     "SlopeTractionEnergy-v0": 0.0005,
     "SlopeTractionEnergy-v1": 0.004,
@@ -75,6 +78,9 @@ REACHABLE_MARGINS: dict[str, float] = {
     "SlopeTractionAnticipationNoMap-v1": 0.004,
     "SlopeTractionAnticipation-v2": 0.004,
     "SlopeTractionAnticipationNoMap-v2": 0.004,
+    # v3 (returns -7.29 at 0.001 W against -7.48 at 0.0005, -7.40 at 0.002, 32 seeds)
+    "SlopeTractionAnticipation-v3": 0.001,
+    "SlopeTractionAnticipationNoMap-v3": 0.001,
 }
 #: The tracker's margin (fraction of W) over the statics estimate of W_f: statics ignores
 #: the sinkage pitch, the rolling resistances and the drawbar pull -- measured in

@@ -248,6 +248,96 @@ rules:
         settled_steps: 14852}
       episodes_per_round: 256
       env_kwargs: {}
+  SlopeTractionAnticipation-v3:
+    form: front_load_line
+    hook_height: 22.5
+    eccentricity_offset: [0.3140853622290011, -0.8822425245760069, 3.5978481777455817, -6.5721139724731295,
+      5.1295533427833995]
+    eccentricity_slope: [0.03648726967690305, -0.034363157626742455]
+    fit:
+      seeds: [0, 12287]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 155.254, mean_reward: -0.002313, share_below_f_W: 0.093545,
+        settled_steps: 195617}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 154.652, mean_reward: -0.002295, share_below_f_W: 0.089729,
+        settled_steps: 196637}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 154.081, mean_reward: -0.00228, share_below_f_W: 0.086451,
+        settled_steps: 197603}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 155.892, mean_reward: -0.00203, share_below_f_W: 0.078017,
+        settled_steps: 197072}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 155.339, mean_reward: -0.00202, share_below_f_W: 0.074097,
+        settled_steps: 197917}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 154.814, mean_reward: -0.002012, share_below_f_W: 0.072101,
+        settled_steps: 198875}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 156.555, mean_reward: -0.001774, share_below_f_W: 0.061038,
+        settled_steps: 198696}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 156.058, mean_reward: -0.001771, share_below_f_W: 0.058206,
+        settled_steps: 199654}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 155.602, mean_reward: -0.00177, share_below_f_W: 0.055381,
+        settled_steps: 200413}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 157.245, mean_reward: -0.001552, share_below_f_W: 0.041886,
+        settled_steps: 200831}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 156.789, mean_reward: -0.001557, share_below_f_W: 0.039234,
+        settled_steps: 201560}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 156.431, mean_reward: -0.001561, share_below_f_W: 0.037132,
+        settled_steps: 202145}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 157.922, mean_reward: -0.001401, share_below_f_W: 0.020423,
+        settled_steps: 202662}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 157.535, mean_reward: -0.001412, share_below_f_W: 0.018867,
+        settled_steps: 203209}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 157.215, mean_reward: -0.001421, share_below_f_W: 0.017805,
+        settled_steps: 203763}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 158.608, mean_reward: -0.00133, share_below_f_W: 0.004061,
+        settled_steps: 204638}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 158.302, mean_reward: -0.001342, share_below_f_W: 0.003598,
+        settled_steps: 205101}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 158.017, mean_reward: -0.001353, share_below_f_W: 0.003212,
+        settled_steps: 205504}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 159.292, mean_reward: -0.001311, share_below_f_W: 0.0,
+        settled_steps: 206579}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 159.054, mean_reward: -0.001321, share_below_f_W: 0.0,
+        settled_steps: 206917}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 158.83, mean_reward: -0.001331, share_below_f_W: 0.0,
+        settled_steps: 207244}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 159.965, mean_reward: -0.001294, share_below_f_W: 0.0,
+        settled_steps: 208745}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 159.783, mean_reward: -0.001302, share_below_f_W: 0.0,
+        settled_steps: 208993}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 159.614, mean_reward: -0.001309, share_below_f_W: 0.0,
+        settled_steps: 209232}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 160.552, mean_reward: -0.001273, share_below_f_W: 8.5e-05,
+        settled_steps: 210980}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 160.404, mean_reward: -0.00128, share_below_f_W: 1.4e-05,
+        settled_steps: 211164}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 160.267, mean_reward: -0.001286, share_below_f_W: 0.0,
+        settled_steps: 211364}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 160.565, mean_reward: -0.001273, share_below_f_W: 0.002373,
+        settled_steps: 214054}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 160.438, mean_reward: -0.001279, share_below_f_W: 0.00098,
+        settled_steps: 214230}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 160.31, mean_reward: -0.001285, share_below_f_W: 0.000303,
+        settled_steps: 214437}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 160.095, mean_reward: -0.001291, share_below_f_W: 0.003329,
+        settled_steps: 217752}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 159.928, mean_reward: -0.001298, share_below_f_W: 0.001119,
+        settled_steps: 217998}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 159.763, mean_reward: -0.001306, share_below_f_W: 0.000335,
+        settled_steps: 218231}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 159.415, mean_reward: -0.001317, share_below_f_W: 0.004172,
+        settled_steps: 221690}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 159.186, mean_reward: -0.001327, share_below_f_W: 0.001833,
+        settled_steps: 222046}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 158.968, mean_reward: -0.001337, share_below_f_W: 0.000927,
+        settled_steps: 222335}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 158.57, mean_reward: -0.00139, share_below_f_W: 0.016682,
+        settled_steps: 225754}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 158.06, mean_reward: -0.001408, share_below_f_W: 0.012627,
+        settled_steps: 226420}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 156.677, mean_reward: -0.001461, share_below_f_W: 0.007943,
+        settled_steps: 228254}
+      episodes_per_round: 4096
+      env_kwargs: {}
   SlopeTractionAnticipationNoMap-v0:
     form: front_load_line
     hook_height: 22.5
@@ -478,6 +568,96 @@ rules:
       - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 199.606, mean_reward: 0.004077, share_below_f_W: 0.141664,
         settled_steps: 14852}
       episodes_per_round: 256
+      env_kwargs: {}
+  SlopeTractionAnticipationNoMap-v3:
+    form: front_load_line
+    hook_height: 22.5
+    eccentricity_offset: [0.3140853622290011, -0.8822425245760069, 3.5978481777455817, -6.5721139724731295,
+      5.1295533427833995]
+    eccentricity_slope: [0.03648726967690305, -0.034363157626742455]
+    fit:
+      seeds: [0, 12287]
+      max_share_below_f_W: null
+      trials:
+      - {hook_height: 0.0, quantile: 0.001, mean_T_D_N: 155.254, mean_reward: -0.002313, share_below_f_W: 0.093545,
+        settled_steps: 195617}
+      - {hook_height: 0.0, quantile: 0.0003, mean_T_D_N: 154.652, mean_reward: -0.002295, share_below_f_W: 0.089729,
+        settled_steps: 196637}
+      - {hook_height: 0.0, quantile: 0.0001, mean_T_D_N: 154.081, mean_reward: -0.00228, share_below_f_W: 0.086451,
+        settled_steps: 197603}
+      - {hook_height: 2.5, quantile: 0.001, mean_T_D_N: 155.892, mean_reward: -0.00203, share_below_f_W: 0.078017,
+        settled_steps: 197072}
+      - {hook_height: 2.5, quantile: 0.0003, mean_T_D_N: 155.339, mean_reward: -0.00202, share_below_f_W: 0.074097,
+        settled_steps: 197917}
+      - {hook_height: 2.5, quantile: 0.0001, mean_T_D_N: 154.814, mean_reward: -0.002012, share_below_f_W: 0.072101,
+        settled_steps: 198875}
+      - {hook_height: 5.0, quantile: 0.001, mean_T_D_N: 156.555, mean_reward: -0.001774, share_below_f_W: 0.061038,
+        settled_steps: 198696}
+      - {hook_height: 5.0, quantile: 0.0003, mean_T_D_N: 156.058, mean_reward: -0.001771, share_below_f_W: 0.058206,
+        settled_steps: 199654}
+      - {hook_height: 5.0, quantile: 0.0001, mean_T_D_N: 155.602, mean_reward: -0.00177, share_below_f_W: 0.055381,
+        settled_steps: 200413}
+      - {hook_height: 7.5, quantile: 0.001, mean_T_D_N: 157.245, mean_reward: -0.001552, share_below_f_W: 0.041886,
+        settled_steps: 200831}
+      - {hook_height: 7.5, quantile: 0.0003, mean_T_D_N: 156.789, mean_reward: -0.001557, share_below_f_W: 0.039234,
+        settled_steps: 201560}
+      - {hook_height: 7.5, quantile: 0.0001, mean_T_D_N: 156.431, mean_reward: -0.001561, share_below_f_W: 0.037132,
+        settled_steps: 202145}
+      - {hook_height: 10.0, quantile: 0.001, mean_T_D_N: 157.922, mean_reward: -0.001401, share_below_f_W: 0.020423,
+        settled_steps: 202662}
+      - {hook_height: 10.0, quantile: 0.0003, mean_T_D_N: 157.535, mean_reward: -0.001412, share_below_f_W: 0.018867,
+        settled_steps: 203209}
+      - {hook_height: 10.0, quantile: 0.0001, mean_T_D_N: 157.215, mean_reward: -0.001421, share_below_f_W: 0.017805,
+        settled_steps: 203763}
+      - {hook_height: 12.5, quantile: 0.001, mean_T_D_N: 158.608, mean_reward: -0.00133, share_below_f_W: 0.004061,
+        settled_steps: 204638}
+      - {hook_height: 12.5, quantile: 0.0003, mean_T_D_N: 158.302, mean_reward: -0.001342, share_below_f_W: 0.003598,
+        settled_steps: 205101}
+      - {hook_height: 12.5, quantile: 0.0001, mean_T_D_N: 158.017, mean_reward: -0.001353, share_below_f_W: 0.003212,
+        settled_steps: 205504}
+      - {hook_height: 15.0, quantile: 0.001, mean_T_D_N: 159.292, mean_reward: -0.001311, share_below_f_W: 0.0,
+        settled_steps: 206579}
+      - {hook_height: 15.0, quantile: 0.0003, mean_T_D_N: 159.054, mean_reward: -0.001321, share_below_f_W: 0.0,
+        settled_steps: 206917}
+      - {hook_height: 15.0, quantile: 0.0001, mean_T_D_N: 158.83, mean_reward: -0.001331, share_below_f_W: 0.0,
+        settled_steps: 207244}
+      - {hook_height: 17.5, quantile: 0.001, mean_T_D_N: 159.965, mean_reward: -0.001294, share_below_f_W: 0.0,
+        settled_steps: 208745}
+      - {hook_height: 17.5, quantile: 0.0003, mean_T_D_N: 159.783, mean_reward: -0.001302, share_below_f_W: 0.0,
+        settled_steps: 208993}
+      - {hook_height: 17.5, quantile: 0.0001, mean_T_D_N: 159.614, mean_reward: -0.001309, share_below_f_W: 0.0,
+        settled_steps: 209232}
+      - {hook_height: 20.0, quantile: 0.001, mean_T_D_N: 160.552, mean_reward: -0.001273, share_below_f_W: 8.5e-05,
+        settled_steps: 210980}
+      - {hook_height: 20.0, quantile: 0.0003, mean_T_D_N: 160.404, mean_reward: -0.00128, share_below_f_W: 1.4e-05,
+        settled_steps: 211164}
+      - {hook_height: 20.0, quantile: 0.0001, mean_T_D_N: 160.267, mean_reward: -0.001286, share_below_f_W: 0.0,
+        settled_steps: 211364}
+      - {hook_height: 22.5, quantile: 0.001, mean_T_D_N: 160.565, mean_reward: -0.001273, share_below_f_W: 0.002373,
+        settled_steps: 214054}
+      - {hook_height: 22.5, quantile: 0.0003, mean_T_D_N: 160.438, mean_reward: -0.001279, share_below_f_W: 0.00098,
+        settled_steps: 214230}
+      - {hook_height: 22.5, quantile: 0.0001, mean_T_D_N: 160.31, mean_reward: -0.001285, share_below_f_W: 0.000303,
+        settled_steps: 214437}
+      - {hook_height: 25.0, quantile: 0.001, mean_T_D_N: 160.095, mean_reward: -0.001291, share_below_f_W: 0.003329,
+        settled_steps: 217752}
+      - {hook_height: 25.0, quantile: 0.0003, mean_T_D_N: 159.928, mean_reward: -0.001298, share_below_f_W: 0.001119,
+        settled_steps: 217998}
+      - {hook_height: 25.0, quantile: 0.0001, mean_T_D_N: 159.763, mean_reward: -0.001306, share_below_f_W: 0.000335,
+        settled_steps: 218231}
+      - {hook_height: 27.5, quantile: 0.001, mean_T_D_N: 159.415, mean_reward: -0.001317, share_below_f_W: 0.004172,
+        settled_steps: 221690}
+      - {hook_height: 27.5, quantile: 0.0003, mean_T_D_N: 159.186, mean_reward: -0.001327, share_below_f_W: 0.001833,
+        settled_steps: 222046}
+      - {hook_height: 27.5, quantile: 0.0001, mean_T_D_N: 158.968, mean_reward: -0.001337, share_below_f_W: 0.000927,
+        settled_steps: 222335}
+      - {hook_height: 30.0, quantile: 0.001, mean_T_D_N: 158.57, mean_reward: -0.00139, share_below_f_W: 0.016682,
+        settled_steps: 225754}
+      - {hook_height: 30.0, quantile: 0.0003, mean_T_D_N: 158.06, mean_reward: -0.001408, share_below_f_W: 0.012627,
+        settled_steps: 226420}
+      - {hook_height: 30.0, quantile: 0.0001, mean_T_D_N: 156.677, mean_reward: -0.001461, share_below_f_W: 0.007943,
+        settled_steps: 228254}
+      episodes_per_round: 4096
       env_kwargs: {}
   SlopeTractionEnergy-v0:
     form: front_load_line

@@ -35,6 +35,9 @@ from agents.evaluation.suite import suite_seeds
 HINGE_BASE = {"cost_limit": None, "front_load_penalty_slope": 1.0}
 BASE_ID = "SlopeTractionStable-v1"
 ANTICIPATION_V0 = "SlopeTractionAnticipation-v0"
+ANTICIPATION_V2 = "SlopeTractionAnticipation-v2"
+#: the terrain map's distances of anticipation v3: every 25 cm to 400 cm ahead [cm]
+MAP_EVERY_25_CM = [25.0 * k for k in range(1, 17)]
 
 #: name -> (env id, keywords over the id's, lattice steps per rate of the lower search).
 CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
@@ -79,6 +82,19 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
                                                  front_load_penalty_slope=3.0,
                                                  terrain_knot_spacing=150.0), (1, 1)),
     "anticipation_v1": ("SlopeTractionAnticipation-v1", {}, (1, 1)),
+    # anticipation v3 (docs/experiments.md, "Anticipation v3"): v2 with the slip constant
+    # through an episode (the future then the terrain's alone), then the map every 25 cm,
+    # then closer knots
+    "v2_slip_constant": (ANTICIPATION_V2, dict(slip_mode="constant"), (1, 1)),
+    "v2_slip_constant_map25": (ANTICIPATION_V2, dict(slip_mode="constant",
+                                                     preview_distances=MAP_EVERY_25_CM), (1, 1)),
+    "v2_slip_constant_map25_knot150": (ANTICIPATION_V2, dict(
+        slip_mode="constant", preview_distances=MAP_EVERY_25_CM, terrain_knot_spacing=150.0),
+        (1, 1)),
+    "v2_slip_constant_map25_knot100": (ANTICIPATION_V2, dict(
+        slip_mode="constant", preview_distances=MAP_EVERY_25_CM, terrain_knot_spacing=100.0),
+        (1, 1)),
+    "anticipation_v3": ("SlopeTractionAnticipation-v3", {}, (1, 1)),
 }
 
 #: the margins (fractions of W) the oracle's own margin is chosen from

@@ -133,8 +133,29 @@ def check_config(cfg: TrainConfig) -> None:
         if not isinstance(env.action_space, gym.spaces.Box):
             raise ConfigError(f"--env {cfg.env_id}: its action space {env.action_space} is "
                               "not a Box; the algorithms here act on continuous actions")
+        if kwargs:
+            _same_spaces_as_registered(cfg.env_id, kwargs, env)
     finally:
         env.close()
+
+
+def _same_spaces_as_registered(env_id: str, kwargs: dict[str, Any], env: Any) -> None:
+    """Training keywords that change the observation or action space make another task:
+    held-out evaluation and the budget suite run the env as registered, so the policy
+    could not act there. A ``ConfigError`` naming the keywords and both spaces."""
+    registered = make_env(env_id, {})
+    try:
+        for what in ("observation_space", "action_space"):
+            mine, theirs = getattr(env, what), getattr(registered, what)
+            if mine != theirs:
+                given = " ".join(f"{k}={v!r}" for k, v in kwargs.items())
+                raise ConfigError(
+                    f"--env-kwargs {given}: the {what.replace('_', ' ')} becomes {mine}, "
+                    f"{env_id}'s is {theirs}; held-out evaluation and the benchmark suite "
+                    "run the env as registered, so a task with other spaces is its own id "
+                    "(slope_env/envs/registration.py)")
+    finally:
+        registered.close()
 
 
 def _field_type(f: dataclasses.Field) -> type:

@@ -27,6 +27,11 @@ _HINGED = {"eccentricity_range": (-0.30, 0.30), "hook_height_range": (0.0, 60.0)
 _SLOW = {**_HINGED, "eccentricity_rate": 1.0 / 600.0, "hook_height_rate": 0.5,
          "front_load_penalty_slope": 5.0}
 _PREVIEW = {"preview_distances": (50.0, 100.0, 200.0, 400.0), "preview_noise": 0.002}
+# anticipation v3's route: the slip constant through an episode (drawn at reset, read by the
+# slip meter), terrain knots 100 cm apart, and the map's slopes every 25 cm to 400 cm ahead
+_ROUTE_V3 = {"slip_mode": "constant", "terrain_knot_spacing": 100.0}
+_PREVIEW_V3 = {"preview_distances": tuple(25.0 * k for k in range(1, 17)),
+               "preview_noise": 0.002}
 
 #: id -> constructor keywords.
 ENV_IDS: dict[str, dict] = {
@@ -85,6 +90,14 @@ ENV_IDS: dict[str, dict] = {
     # slow mechanism about four times faster).
     "SlopeTractionAnticipation-v2": {**_SLOW, **_PREVIEW, "action_mode": "target"},
     "SlopeTractionAnticipationNoMap-v2": {**_SLOW, "action_mode": "target"},
+    # anticipation v3: v2 on a route whose future only the map tells (docs/experiments.md,
+    # "Anticipation v3"): the slip constant through an episode, so that what is ahead is the
+    # terrain alone (on v2 the OU slip's future, which no sensor reads, held most of the
+    # headroom under the bound); knots 100 cm apart (the slope changes every ~18 s, faster
+    # than the slow ballast can follow it); the map every 25 cm to 400 cm.
+    "SlopeTractionAnticipation-v3": {**_SLOW, **_ROUTE_V3, **_PREVIEW_V3,
+                                     "action_mode": "target"},
+    "SlopeTractionAnticipationNoMap-v3": {**_SLOW, **_ROUTE_V3, "action_mode": "target"},
     # estimation: no slip meter (wheel- and ground-speed readings, 0.2 and 0.5 cm/s of
     # noise) and a clinometer fifteen times noisier (0.03 rad).
     "SlopeTractionEstimation-v0": {**_HINGED, "clinometer_noise": 0.03,
@@ -149,6 +162,11 @@ REWARD_THRESHOLDS: dict[str, float] = {
     # v2: v1's episodes, rewards and bound (only what an action names differs)
     "SlopeTractionAnticipation-v2": 2.07,
     "SlopeTractionAnticipationNoMap-v2": 2.07,
+    # anticipation v3: 0.99 of the way from the untuned vehicle (-9.0030 mean return) to the
+    # search's replayed lower value (0.6194: slope_env.hindsight.suite_bound on the
+    # 100-episode suite, 2026-12-22), rounded down; its control has the same episodes
+    "SlopeTractionAnticipation-v3": 0.52,
+    "SlopeTractionAnticipationNoMap-v3": 0.52,
     # energy: 0.99 of the way from the untuned vehicle (-6.418: its reward carries the
     # (1 − i) of the drawbar work) to the replayed lower value (4.7096 mean return; python
     # -m agents.evaluation.experiment_search --episodes 100 --candidates energy, measured

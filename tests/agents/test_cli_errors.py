@@ -46,6 +46,10 @@ CASES = [
     ("train", "--seed", ["--seed", "-1"]),
     ("train", "--env-kwargs", ["--env-kwargs", "model=TractionModel"]),
     ("train", "--env-kwargs", ["--env-kwargs", "a=1", "a=2"]),
+    # a keyword that changes the observation space makes another task: refused before any
+    # training (held-out evaluation runs the env as registered, where the policy cannot act)
+    ("train", "--env-kwargs", ["--env", "SlopeTractionAnticipation-v2",
+                               "--env-kwargs", "preview_distances=[25,50]"]),
     ("evaluate", "--episodes", ["--baselines", "random", "--episodes", "0"]),
     ("evaluate", "--output", ["--baselines", "random", "--output", "{file}/eval"]),
     ("datasets", "--env-kwargs", ["--dataset-id", "slope_env/t/x-v0", "--env-kwargs", "foo=1"]),

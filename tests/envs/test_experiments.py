@@ -221,3 +221,25 @@ def test_the_energy_experiment_charges_its_drives_move_energy(vector):
         e, h = e1, h1
     assert spent > 0.0
     env.close()
+
+
+def test_anticipation_v3_and_its_control_run_the_same_route_with_a_constant_slip():
+    """v3's future is the terrain's alone: the slip does not change through an episode, and
+    the control (the map masked) sees the same episode and earns the same rewards."""
+    with_map = gym.make("SlopeTractionAnticipation-v3")
+    control = gym.make("SlopeTractionAnticipationNoMap-v3")
+    assert with_map.observation_space.shape == (20,) and control.observation_space.shape == (4,)
+    rng = np.random.default_rng(3)
+    for seed in (1_000_000, 1_000_005):
+        obs_m, _ = with_map.reset(seed=seed)
+        obs_c, _ = control.reset(seed=seed)
+        slips = set()
+        for _ in range(60):
+            a = rng.uniform(-1, 1, 2).astype(np.float32)
+            obs_m, r_m, *_, info_m = with_map.step(a)
+            obs_c, r_c, *_, info_c = control.step(a)
+            assert r_m == r_c and np.array_equal(obs_m[:4], obs_c)
+            slips.add(info_m["slip_ratio"])
+        assert len(slips) == 1
+    with_map.close()
+    control.close()

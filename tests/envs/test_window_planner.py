@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import slope_env  # noqa: F401
@@ -40,3 +41,37 @@ def test_a_task_with_a_cost_limit_is_refused():
     with pytest.raises(ValueError, match="cost limit"):
         _script().window_returns(env, 1_000_000, [1])
     env.close()
+
+
+def test_the_observed_forecast_reads_the_map_and_the_meter_only():
+    """Slopes at the vehicle's forecast positions, linear between the slope now and the
+    map's readings, the last held beyond; the slip held where it is constant; without a
+    map the slope now is held."""
+    script = _script()
+    setup = make_episode_env("SlopeTractionAnticipation-v3").unwrapped.setup
+    readings = np.linspace(0.01, 0.16, len(setup.preview_distances))
+    obs = np.concatenate([[0.2, 0.25, 0.0, 20.0], readings])
+    slope, slip = script.forecast(setup, obs, 0.05, 120)
+    assert np.all(slip == 0.25)
+    ahead = np.concatenate([[0.0], np.cumsum(np.full(119, setup.wheel_speed * 0.75))])
+    assert slope[0] == 0.05
+    assert np.allclose(slope, np.interp(ahead, [0.0, *setup.preview_distances],
+                                        [0.05, *readings]))
+    assert ahead[-1] > setup.preview_distances[-1] and slope[-1] == readings[-1]
+    control = make_episode_env("SlopeTractionAnticipationNoMap-v3").unwrapped.setup
+    slope, _ = script.forecast(control, obs[:4], 0.05, 10)
+    assert np.all(slope == 0.05)
+
+
+def test_the_observed_planner_stays_under_the_bound_and_refuses_what_it_cannot_read():
+    kwargs, seed = {"max_episode_steps": 30}, 1_000_002
+    env = make_episode_env("SlopeTractionAnticipation-v3", kwargs)
+    got = _script().observed_return(env, seed, 10, 0.001)
+    env.close()
+    [b] = hindsight_bound("SlopeTractionAnticipation-v3", [seed], kwargs, workers=1)
+    assert got <= b.upper
+    for env_id in ("SlopeTractionStable-v1", "SlopeTractionEstimation-v0"):
+        env = make_episode_env(env_id, {"max_episode_steps": 5})
+        with pytest.raises(ValueError, match="slip meter and no episode cost limit"):
+            _script().observed_return(env, 1_000_000, 1, 0.0)
+        env.close()
