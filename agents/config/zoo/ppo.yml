@@ -94,6 +94,12 @@ SlopeTractionAnticipation-v2: &target
   learning_rate: lin_1e-3
 SlopeTractionAnticipationNoMap-v2:
   <<: *target
+# v3 (docs/experiments.md, "What the map carries, and anticipation v3"): v2's recipe,
+# the ablation's gamma 0.9 row
+SlopeTractionAnticipation-v3:
+  <<: *target
+SlopeTractionAnticipationNoMap-v3:
+  <<: *target
 SlopeTractionEnergy-v0:
   <<: *experiment
 SlopeTractionEnergy-v1:

@@ -53,6 +53,10 @@ SlopeTractionAnticipation-v2:
   <<: *experiment
 SlopeTractionAnticipationNoMap-v2:
   <<: *experiment
+SlopeTractionAnticipation-v3:
+  <<: *experiment
+SlopeTractionAnticipationNoMap-v3:
+  <<: *experiment
 SlopeTractionEnergy-v0:
   <<: *experiment
 SlopeTractionEnergy-v1:
