@@ -14,18 +14,18 @@ value as 1, from suite totals.
     python scripts/window_planner_pilot.py SlopeTractionAnticipation-v2 10 1 10 40
 
 The same search run on what the controller *observes* (docs/experiments.md, "What the map
-carries"): ``--observed MARGIN`` plans K steps ahead from the observation alone: the
-terrain slope now (the clinometer reading less the body pitch the model predicts, as the
-greedy oracle reads it), the map's slopes ahead (linear between the readings, the last held
-beyond; without a map the slope now is held), the slip forecast from the meter (held where
-the slip is constant through an episode, else the OU mean reversion), and the front-load
-limit raised by MARGIN W against the forecast's error. The soil (fixed on these tasks) is
-the task's. No future is read from the env.
+carries, and anticipation v3"): ``--observed MARGIN`` plans K steps ahead from the
+observation alone: the terrain slope now (the clinometer reading less the body pitch the
+model predicts, as the greedy oracle reads it), the map's slopes ahead (linear between the
+readings, the last held beyond; without a map the slope now is held), the slip forecast
+from the meter (held where the slip is constant through an episode, else the OU mean
+reversion), and the front-load limit raised by MARGIN W against the forecast's error. The
+soil (fixed on these tasks) is the task's. No future is read from the env.
 
     python scripts/window_planner_pilot.py SlopeTractionAnticipation-v3 20 40 --observed 0.001
 
 ``--env-kwargs KEY=VALUE ...`` (last) changes the id's keywords (the candidates of
-docs/experiments.md, "Anticipation v3").
+docs/experiments.md, "What the map carries, and anticipation v3").
 """
 
 from __future__ import annotations

@@ -30,6 +30,7 @@ import numpy as np
 from agents.controllers.baselines import DeadBandAgent, make_baseline
 from agents.evaluation.rollouts import EnvPool
 from agents.evaluation.suite import suite_seeds
+from slope_env.envs.registration import ENV_IDS
 
 #: The constrained task with its front-load limit priced by a hinge (no episode budget).
 HINGE_BASE = {"cost_limit": None, "front_load_penalty_slope": 1.0}
@@ -37,7 +38,7 @@ BASE_ID = "SlopeTractionStable-v1"
 ANTICIPATION_V0 = "SlopeTractionAnticipation-v0"
 ANTICIPATION_V2 = "SlopeTractionAnticipation-v2"
 #: the terrain map's distances of anticipation v3: every 25 cm to 400 cm ahead [cm]
-MAP_EVERY_25_CM = [25.0 * k for k in range(1, 17)]
+MAP_EVERY_25_CM = list(ENV_IDS["SlopeTractionAnticipation-v3"]["preview_distances"])
 
 #: name -> (env id, keywords over the id's, lattice steps per rate of the lower search).
 CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
@@ -82,9 +83,9 @@ CANDIDATES: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
                                                  front_load_penalty_slope=3.0,
                                                  terrain_knot_spacing=150.0), (1, 1)),
     "anticipation_v1": ("SlopeTractionAnticipation-v1", {}, (1, 1)),
-    # anticipation v3 (docs/experiments.md, "Anticipation v3"): v2 with the slip constant
-    # through an episode (the future then the terrain's alone), then the map every 25 cm,
-    # then closer knots
+    # anticipation v3 (docs/experiments.md, "What the map carries, and anticipation v3"):
+    # v2 with the slip constant through an episode (the future then the terrain's alone),
+    # then the map every 25 cm, then closer knots
     "v2_slip_constant": (ANTICIPATION_V2, dict(slip_mode="constant"), (1, 1)),
     "v2_slip_constant_map25": (ANTICIPATION_V2, dict(slip_mode="constant",
                                                      preview_distances=MAP_EVERY_25_CM), (1, 1)),

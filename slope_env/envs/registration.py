@@ -91,10 +91,11 @@ ENV_IDS: dict[str, dict] = {
     "SlopeTractionAnticipation-v2": {**_SLOW, **_PREVIEW, "action_mode": "target"},
     "SlopeTractionAnticipationNoMap-v2": {**_SLOW, "action_mode": "target"},
     # anticipation v3: v2 on a route whose future only the map tells (docs/experiments.md,
-    # "Anticipation v3"): the slip constant through an episode, so that what is ahead is the
-    # terrain alone (on v2 the OU slip's future, which no sensor reads, held most of the
-    # headroom under the bound); knots 100 cm apart (the slope changes every ~18 s, faster
-    # than the slow ballast can follow it); the map every 25 cm to 400 cm.
+    # "What the map carries, and anticipation v3"): the slip constant through an episode, so
+    # that what is ahead is the terrain alone (on v2 the OU slip's future, which no sensor
+    # reads, held most of the headroom under the bound); knots 100 cm apart (the slope
+    # changes every ~18 s, faster than the slow ballast can follow it); the map every 25 cm
+    # to 400 cm.
     "SlopeTractionAnticipation-v3": {**_SLOW, **_ROUTE_V3, **_PREVIEW_V3,
                                      "action_mode": "target"},
     "SlopeTractionAnticipationNoMap-v3": {**_SLOW, **_ROUTE_V3, "action_mode": "target"},
