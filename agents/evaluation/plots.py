@@ -111,6 +111,12 @@ def plot_episode_trace(episodes: dict[str, Episode], path: Path, weight: float,
     axes[1].plot(t, first.info["slip_ratio"], "k", label="slip ratio i")
     axes[1].plot(t, first.observations[:, 1], color="grey", lw=0.7, label="measured")
     axes[1].set_ylabel("slip (-)")
+    # a slip constant through the episode (slip_mode="constant") would otherwise be drawn
+    # on an axis 1e-10 wide, its float32 reading apart from the float64 slip
+    slips = np.concatenate([first.info["slip_ratio"], first.observations[:, 1]])
+    middle, half = 0.5 * (slips.min() + slips.max()), 0.5 * (slips.max() - slips.min())
+    axes[1].set_ylim(middle - max(half, 0.05) * 1.05, middle + max(half, 0.05) * 1.05)
+    axes[1].ticklabel_format(axis="y", useOffset=False)
     axes[2].plot(t, first.info["e_opt"], "k--", lw=1.5, label="e_opt")
     axes[3].plot(t, first.info["H_opt"], "k--", lw=1.5, label="H_opt")
     axes[4].plot(t, first.info["T_D_opt"] / 1000, "k--", lw=1.5, label="T_D_opt")
