@@ -58,7 +58,7 @@ def registered_tasks() -> list[str]:
 #: An experiment's control: the same task with the capability's help taken away (what the
 #: help is worth to a learner is the difference of the two): capability -> (label, id).
 EXPERIMENT_CONTROLS = {
-    "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v2"),
+    "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v3"),
 }
 #: The default matrix's tasks besides the experiments: the default task, and the newest
 #: constrained one (PPO-Lagrangian's). The other registered ids run with ``--tasks``.

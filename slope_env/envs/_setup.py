@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 __all__ = ["Setup", "make_setup", "TaskAttributes", "CONTROL_PERIOD", "OU_THETA",
            "OU_STD_FRACTION", "STEP_JUMP_PROB", "CLINOMETER_MARGIN", "SLIP_MODES",
            "INITIAL_MECHANISMS", "SNAP_ECCENTRICITY", "SNAP_HOOK_HEIGHT", "COST_LIMIT_STEPS",
-           "SLIP_SENSORS", "MAX_PREVIEWS", "ACTION_MODES"]
+           "SLIP_SENSORS", "MAX_PREVIEWS", "ACTION_MODES", "SENSOR_KEYWORDS"]
 
 # ---- time and processes -------------------------------------------------------------
 #: Seconds of travel per env step (the vehicle advances R_r w_r (1 - i_rd) * this).
@@ -52,6 +52,12 @@ INITIAL_MECHANISMS = ("zero", "random")
 SLIP_SENSORS = ("meter", "speeds")
 #: At most this many preview distances (terrain-map readings ahead of the vehicle).
 MAX_PREVIEWS = 16
+#: The keywords that change only what a controller observes: not the reward, the cost,
+#: the termination or the episode's exogenous trajectory (each sensor's noise is its own
+#: counter-based stream). Two setups that differ in these alone share one hindsight bound
+#: (slope_env.hindsight.store; tests/envs/test_hindsight_experiments.py checks each).
+SENSOR_KEYWORDS = ("clinometer_noise", "slip_noise", "preview_distances", "preview_noise",
+                   "slip_sensor", "wheel_speed_noise", "ground_speed_noise")
 #: ``"rate"``: an action a in [-1, 1]^2 moves the mechanism by a times its rates;
 #: ``"target"``: it names a position over the mechanism's range (−1 its low end, 1 its
 #: high end), which the mechanism moves toward, at most its rates per step.

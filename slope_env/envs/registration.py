@@ -125,7 +125,7 @@ ENV_IDS: dict[str, dict] = {
 
 #: capability -> the id of the experiment that isolates it (docs/experiments.md).
 EXPERIMENTS: dict[str, str] = {
-    "anticipation": "SlopeTractionAnticipation-v2",
+    "anticipation": "SlopeTractionAnticipation-v3",
     "estimation": "SlopeTractionEstimation-v0",
     "energy": "SlopeTractionEnergy-v1",
     "generalisation": "SlopeTractionHeldOutSoil-v0",

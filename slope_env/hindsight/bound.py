@@ -43,7 +43,14 @@ from .dp import (
     upper_on_alive,
 )
 from .lattice import Lattice, detent_lattice, make_lattice, node_lattice, subdivide
-from .trajectory import BoundError, Trajectory, make_episode_env, record_trajectories
+from .refine import FINE_SCHEDULE, SCHEDULE
+from .trajectory import (
+    BoundError,
+    Trajectory,
+    make_episode_env,
+    record_trajectories,
+    refuse_while_a_worker_starts,
+)
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
 #: gap under 1e-3 of the return on the registered ids (docs/bound.md); a front-load
@@ -55,6 +62,10 @@ CONSTRAINED_PER_RATE = (4, 7)
 #: The finest default lattice step on each axis (e [-], H [cm]): with slow actuators a
 #: step of rate / per_rate would make the lattice too dense to search (docs/bound.md).
 MIN_STEP = (1.0 / 600.0, 1.0 / 3.0)
+#: The lower side's finest step where a set's widest episodes are searched again
+#: (:func:`tighten`): a quarter of :data:`MIN_STEP` in e, so a slow e actuator gets the
+#: front-load rule's 4 nodes per rate there (docs/bound.md, "Tightening a set").
+FINE_MIN_STEP = (1.0 / 2400.0, 1.0 / 3.0)
 
 
 @dataclass(frozen=True)
@@ -124,21 +135,23 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
     return total, cost, np.asarray(actions).reshape(-1, 2)
 
 
-def default_per_rate(setup: Any, cells: bool = False) -> tuple[int, int]:
+def default_per_rate(setup: Any, cells: bool = False,
+                     min_step: tuple[float, float] = MIN_STEP) -> tuple[int, int]:
     """The task's lattice steps per rate: :data:`DEFAULT_PER_RATE` (the lower side's
     under a front-load rule: :data:`CONSTRAINED_PER_RATE`; ``cells``: the upper side's),
-    fewer where that would make the step finer than :data:`MIN_STEP` (slow actuators; at
+    fewer where that would make the step finer than ``min_step`` (slow actuators; at
     least one step per rate)."""
     base = (DEFAULT_PER_RATE if setup.front_load_fraction is None or cells
             else CONSTRAINED_PER_RATE)
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     return tuple(max(1, min(k, math.floor(rate / least + 1e-9)))
-                 for k, rate, least in zip(base, rates, MIN_STEP, strict=True))
+                 for k, rate, least in zip(base, rates, min_step, strict=True))
 
 
-def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool = False
-                ) -> Lattice:
-    """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate`);
+def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool = False,
+                min_step: tuple[float, float] = MIN_STEP) -> Lattice:
+    """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate` with
+    ``min_step``);
     ``cells``: the upper side's (:func:`.lattice.make_lattice`), else the lower side's
     (:func:`.lattice.node_lattice`; on a mechanism with detents
     :func:`.lattice.detent_lattice`, whatever ``per_rate`` None or the detents' own)."""
@@ -152,7 +165,7 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
         return detent_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
                               rates, detents)
     if per_rate is None:
-        per_rate = default_per_rate(setup, cells)
+        per_rate = default_per_rate(setup, cells, min_step)
     args = (setup.grid, setup.eccentricity_range, setup.hook_height_range,
             (setup.eccentricity_rate, setup.hook_height_rate), per_rate, lattice_slack(setup))
     return make_lattice(*args, cells=True) if cells else node_lattice(*args)
@@ -194,12 +207,15 @@ CHUNK_BYTES = 600 * 2**20
 
 def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        per_rate: tuple[int, int] | None = None, chunk: int = 4,
-                       upper_steps: int = UPPER_STEPS_PER_RATE) -> list[EpisodeBound]:
+                       upper_steps: int = UPPER_STEPS_PER_RATE, fine_lower: bool = False
+                       ) -> list[EpisodeBound]:
     """:func:`hindsight_bound` on recorded trajectories of ``env``'s episodes, ``chunk``
     at a time (fewer where :data:`CHUNK_BYTES` asks), the upper side's second search at
-    ``upper_steps`` lattice steps per rate (:func:`upper_factors`)."""
+    ``upper_steps`` lattice steps per rate (:func:`upper_factors`); ``fine_lower``: the
+    lower side's nodes no coarser than :data:`FINE_MIN_STEP` and its path refined by
+    :data:`.refine.FINE_SCHEDULE` (:func:`tighten`)."""
     setup = setup_of(env)
-    lattice = lattice_for(setup, per_rate)
+    lattice = lattice_for(setup, per_rate, min_step=FINE_MIN_STEP if fine_lower else MIN_STEP)
     cells = lattice_for(setup, per_rate, cells=True)
     same = (np.array_equal(cells.eccentricity, lattice.eccentricity)
             and np.array_equal(cells.hook_height, lattice.hook_height))
@@ -241,7 +257,8 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
             around = track_constraint(setup, lattice, eps, surf, low.path)
             moved.append(list(around))
         if not on_detents and refines(setup):
-            moved.append(refined_paths(setup, lattice, eps, surf, around))
+            moved.append(refined_paths(setup, lattice, eps, surf, around,
+                                       FINE_SCHEDULE if fine_lower else SCHEDULE))
         best = []
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])
@@ -347,20 +364,21 @@ def bound_workers(n_episodes: int) -> int:
 
 
 def _bound_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-                per_rate: tuple[int, int] | None, upper_steps: int) -> list[EpisodeBound]:
+                per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool
+                ) -> list[EpisodeBound]:
     """One process's share of :func:`_bound`."""
     env = make_episode_env(env_id, env_kwargs)
     try:
         setup_of(env)
         return bound_trajectories(env, record_trajectories(env, seeds), per_rate,
-                                  upper_steps=upper_steps)
+                                  upper_steps=upper_steps, fine_lower=fine_lower)
     finally:
         env.close()
 
 
 def _bound(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-           per_rate: tuple[int, int] | None, workers: int, upper_steps: int
-           ) -> list[EpisodeBound]:
+           per_rate: tuple[int, int] | None, workers: int, upper_steps: int,
+           fine_lower: bool = False) -> list[EpisodeBound]:
     """Each episode's bound, searched on its own, the episodes shared by ``workers``
     processes (so the result is the same however they are shared)."""
     if workers > 1 and len(seeds) > 1:
@@ -369,9 +387,9 @@ def _bound(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
         with ProcessPoolExecutor(len(parts), mp_context=context) as pool:
             done = pool.map(_bound_part, [env_id] * len(parts), parts,
                             [env_kwargs] * len(parts), [per_rate] * len(parts),
-                            [upper_steps] * len(parts))
+                            [upper_steps] * len(parts), [fine_lower] * len(parts))
             return [b for part in done for b in part]
-    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps)
+    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps, fine_lower)
 
 
 def summed_gap_share(bounds: Sequence[EpisodeBound]) -> float:
@@ -384,16 +402,17 @@ def summed_gap_share(bounds: Sequence[EpisodeBound]) -> float:
 
 def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int, int] | None,
             workers: int, bounds: list[EpisodeBound]) -> list[EpisodeBound]:
-    """``bounds`` with the upper values of their widest-gap episodes searched again at
-    :data:`FINE_UPPER_STEPS_PER_RATE`, widest first, until the summed gap is within
-    :data:`GAP_TARGET` of the summed return or every episode has been searched again.
-    Each round takes the widest episodes whose gaps sum to three times the excess (a
-    finer search about halves a gap), at most :data:`EPISODES_PER_ROUND`; which ones
-    depends on the gaps alone, not on ``workers`` (the processes they are shared by). A
-    round that closes less than :data:`MIN_CLOSED_SHARE` of the gaps it searched is the
-    last. An episode keeps the lower of its two upper values (each is a bound on its own)
-    and its replayed lower value (the node search does not depend on the upper side's
-    lattice)."""
+    """``bounds`` with their widest-gap episodes searched again on both sides, widest
+    first: the upper side's second search at :data:`FINE_UPPER_STEPS_PER_RATE`, the lower
+    side's nodes no coarser than :data:`FINE_MIN_STEP` and its path refined by
+    :data:`.refine.FINE_SCHEDULE`, until the summed gap is within :data:`GAP_TARGET` of
+    the summed return or every episode has been searched again. Each round takes the
+    widest episodes whose gaps sum to three times the excess (a finer search about halves
+    a gap), at most :data:`EPISODES_PER_ROUND`; which ones depends on the gaps alone, not
+    on ``workers`` (the processes they are shared by). A round that closes less than
+    :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An episode keeps the
+    lower of its two upper values (each is a bound on its own) and the higher of its two
+    replayed lower values, with that replay's actions and cost."""
     bounds = list(bounds)
     left = list(range(len(bounds)))
     while left and summed_gap_share(bounds) > GAP_TARGET:
@@ -408,12 +427,18 @@ def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int,
             covered += bounds[k].gap
         left = left[len(take):]
         finer = _bound(env_id, [bounds[k].seed for k in take], env_kwargs, per_rate,
-                       workers, FINE_UPPER_STEPS_PER_RATE)
+                       workers, FINE_UPPER_STEPS_PER_RATE, fine_lower=True)
         for k, b in zip(take, finer, strict=True):
-            bounds[k] = dataclasses.replace(bounds[k], upper=min(bounds[k].upper, b.upper))
+            old = bounds[k]
+            kept = b if b.lower > old.lower else old
+            bounds[k] = dataclasses.replace(kept, upper=min(old.upper, b.upper))
+            if bounds[k].lower > bounds[k].upper:
+                raise BoundError(f"seed {old.seed}: a replayed return {bounds[k].lower!r} "
+                                 f"exceeds an upper value {bounds[k].upper!r}: a relaxation "
+                                 "is not an upper bound")
         closed = covered - math.fsum(bounds[k].gap for k in take)
         if closed < MIN_CLOSED_SHARE * covered:
-            break  # the gap is not the cells' size: a finer search does not close it
+            break  # the gap is not what the finer search refines: going on would not close it
     return bounds
 
 
@@ -427,6 +452,7 @@ def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any
     bound; ``tightened=False``: the first pass alone, as where only the lower values are
     wanted). ``workers``: processes to share the episodes (None: :func:`bound_workers`);
     the result is the same however they are shared."""
+    refuse_while_a_worker_starts()
     seeds = [int(s) for s in seeds]
     n = bound_workers(len(seeds)) if workers is None else int(workers)
     if n < 1:

@@ -42,7 +42,7 @@ from .moves import (
     node_distance,
     priced_window_max,
 )
-from .refine import refine_path
+from .refine import SCHEDULE, refine_path
 
 #: W_f margin [N] of the lower search: a node within it of the constraint counts as
 #: violating (its replay must be admissible whatever the rounding).
@@ -723,8 +723,10 @@ def refines(setup: Any) -> bool:
 
 
 def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
-                  path: np.ndarray) -> list[np.ndarray | None]:
-    """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is). The
+                  path: np.ndarray, schedule: tuple[tuple[int, int], ...] = SCHEDULE
+                  ) -> list[np.ndarray | None]:
+    """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is), its
+    rounds ``schedule``. The
     cost is counted as by :func:`lower` (a W_f within :data:`CONSTRAINT_MARGIN` of the
     constraint violates it)."""
     budget = budget_of(setup)
@@ -738,7 +740,7 @@ def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.nda
     coef = move_coefficients(setup, episodes.slope)
     return [refine_path(setup, lattice, rules, episodes.slope[k], episodes.slip_ratio[k],
                         surf[k], None if coef is None else coef[k], episodes.start[k], path[k],
-                        budget)
+                        budget, schedule)
             for k in range(path.shape[0])]
 
 

@@ -23,6 +23,10 @@ from .lattice import Lattice
 #: narrow ones that place the path to 1/64 of a step (the best points lie on the line
 #: W_f = f W, between the points of the wide rounds).
 SCHEDULE = ((4, 16), (8, 16), (16, 8), (64, 8))
+#: The rounds where a set's widest episodes are searched again (``bound.tighten``): a round
+#: 16 lattice steps either side first (at half steps), so the path may shift a move by
+#: several actions (docs/bound.md, "Tightening a set").
+FINE_SCHEDULE = ((2, 32), (4, 16), (8, 16), (16, 8), (64, 8))
 
 
 def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
@@ -124,16 +128,18 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
 
 def refine_path(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
                 surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray,
-                budget: int | None = None) -> np.ndarray | None:
+                budget: int | None = None, schedule: tuple[tuple[int, int], ...] = SCHEDULE
+                ) -> np.ndarray | None:
     """``path`` ((T, 2), one episode) improved in the band around it, round by round
-    (:data:`SCHEDULE`, each around the last), or None where it ends before the time
-    limit (it is kept as it is). ``rules(values, slope, slip, e, h)`` -> (reward,
-    terminates, usable, cost) at points; ``coef``: (T, 4) the moves' price coefficients,
-    None for free moves; ``budget``: the cost steps the path may spend (None: no limit)."""
+    (``schedule``: :data:`SCHEDULE` or :data:`FINE_SCHEDULE`, each around the last), or
+    None where it ends before the time limit (it is kept as it is).
+    ``rules(values, slope, slip, e, h)`` -> (reward, terminates, usable, cost) at points;
+    ``coef``: (T, 4) the moves' price coefficients, None for free moves; ``budget``: the
+    cost steps the path may spend (None: no limit)."""
     if np.isnan(path).any():
         return None
     out = path.copy()
-    for subdivisions, band in SCHEDULE:
+    for subdivisions, band in schedule:
         out = _band_dp(setup, lattice, rules, slope, slip, surf, coef, start, out,
                        subdivisions, band, budget)
     return out

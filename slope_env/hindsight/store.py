@@ -2,11 +2,13 @@
 
 A bound file (``bound-<key>.npz`` in :func:`slope_env.envs.table.cache.cache_dir`) holds
 each episode's seed, lower and upper value, cost and action sequence. Its key covers the
-env id, its keywords, the seeds, the model and table it was computed on and the source of
-this package, so any change recomputes it. A file is used only if its checksum holds *and*
-its action sequences, replayed in the env, return exactly its lower values again (a
-planted or stale file cannot raise a score's top; its upper values are trusted to the
-checksum, as the tables are).
+env's entry point, time limit and keywords, the seeds, the model and table it was computed
+on and the source of this package, so any change recomputes it; keywords that change only
+the observation (``slope_env.envs._setup.SENSOR_KEYWORDS``) are left out, so an experiment
+and its control (the terrain map masked) share one file. A file is used only if its
+checksum holds *and* its action sequences, replayed in the env, return exactly its lower
+values again (a planted or stale file cannot raise a score's top; its upper values are
+trusted to the checksum, as the tables are).
 
 Processes that ask for the same bound at once (a sweep's first trials of a task) take
 turns on ``bound-<key>.lock`` beside it (``fcntl.flock``): the first computes and stores
@@ -26,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from slope_env.envs._setup import SENSOR_KEYWORDS
 from slope_env.envs.table.cache import (
     TableCacheWarning,
     cache_dir,
@@ -38,21 +41,25 @@ from slope_env.envs.table.cache import (
 )
 
 from .bound import EpisodeBound, hindsight_bound, setup_of
-from .trajectory import BoundError, make_episode_env
+from .trajectory import BoundError, make_episode_env, refuse_while_a_worker_starts
 
 log = logging.getLogger("slope_env.hindsight")
 
 _NAMES = ("seed", "lower", "upper", "lower_cost", "search_value", "actions", "n_actions")
 
 
-def _description(env: Any, env_id: str, env_kwargs: dict[str, Any], seeds: Sequence[int]
+def _description(env: Any, env_kwargs: dict[str, Any], seeds: Sequence[int]
                  ) -> dict[str, Any]:
     setup = setup_of(env)
     here = Path(__file__).resolve().parent
     models = ([setup.model] if setup.pool is None
               else [setup.pool.models[k] for k in range(len(setup.pool.models))])
-    return {"kind": "hindsight-bound", "env_id": env_id,
-            "env_kwargs": json.dumps(env_kwargs, sort_keys=True, default=str),
+    spec = env.spec
+    task = {k: v for k, v in {**spec.kwargs, **env_kwargs}.items()
+            if k not in SENSOR_KEYWORDS}
+    return {"kind": "hindsight-bound", "entry_point": str(spec.entry_point),
+            "max_episode_steps": spec.max_episode_steps,
+            "env_kwargs": json.dumps(task, sort_keys=True, default=str),
             "seeds": [int(s) for s in seeds],
             "models": [model_identity(m) for m in models], "grid": setup.grid.spec(),
             "code": source_hash(*sorted(here.glob("*.py")))}
@@ -121,10 +128,11 @@ def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | 
     """:func:`.bound.hindsight_bound` of the episodes of ``seeds``, from the cache when a
     verified file is there (see the module docstring), else computed (in ``workers``
     processes: :func:`.bound.hindsight_bound`) and stored."""
+    refuse_while_a_worker_starts()
     env_kwargs = dict(env_kwargs or {})
     env = make_episode_env(env_id, env_kwargs)
     try:
-        description = _description(env, env_id, env_kwargs, seeds)
+        description = _description(env, env_kwargs, seeds)
         folder = cache_dir() if directory is None else Path(directory)
         path = folder / f"bound-{key_of(description)}.npz"
         with _turn(path.with_suffix(".lock")):

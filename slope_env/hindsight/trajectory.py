@@ -11,6 +11,7 @@ bound is computed on exactly the episodes a controller is scored on.
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,6 +22,17 @@ import numpy as np
 
 class BoundError(RuntimeError):
     """The hindsight bound cannot be computed or certified for this env or episode."""
+
+
+def refuse_while_a_worker_starts() -> None:
+    """Raise :class:`BoundError` where this process is a spawned worker still importing its
+    parent's main script: a script that asks for a bound at its top level, without
+    ``if __name__ == "__main__":``, would ask again in each worker the bound starts (and
+    wait for ever on the parent's lock file) instead of failing."""
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise BoundError("a hindsight bound was asked for while a worker process was "
+                         "starting: the bound runs in spawned processes, so the script that "
+                         "asks for it must do so under `if __name__ == \"__main__\":`")
 
 
 @dataclass(frozen=True)

@@ -248,3 +248,73 @@ def test_a_symlinked_lock_file_is_not_followed(tmp_path):
     lock.symlink_to(outside)
     bounds = suite_bound("SlopeTraction-v0", [1_000_000], kwargs, directory=tmp_path / "cache")
     assert len(bounds) == 1 and outside.read_text() == "untouched"
+
+
+def test_an_experiment_and_its_control_share_one_stored_bound(tmp_path):
+    """The anticipation experiment and its control differ in the terrain map alone (an
+    observation keyword): the second asks for the first's file and reads it (it replays
+    in the control's env); a keyword that changes the reward gets a file of its own."""
+    from slope_env.hindsight import suite_bound
+
+    kwargs = {"max_episode_steps": 20}
+    seen = suite_bound("SlopeTractionAnticipation-v3", [1_000_000], kwargs, directory=tmp_path)
+    masked = suite_bound("SlopeTractionAnticipationNoMap-v3", [1_000_000], kwargs,
+                         directory=tmp_path)
+    assert len(list(tmp_path.glob("bound-*.npz"))) == 1
+    assert [(b.lower, b.upper) for b in masked] == [(b.lower, b.upper) for b in seen]
+    suite_bound("SlopeTractionAnticipationNoMap-v3", [1_000_000],
+                {**kwargs, "front_load_penalty_slope": 2.0}, directory=tmp_path)
+    assert len(list(tmp_path.glob("bound-*.npz"))) == 2
+
+
+#: a changed value of each keyword of ``SENSOR_KEYWORDS``
+SENSOR_CHANGES = {"clinometer_noise": 0.05, "slip_noise": 0.02,
+                  "preview_distances": (30.0, 90.0), "preview_noise": 0.05,
+                  "slip_sensor": "speeds", "wheel_speed_noise": 0.3, "ground_speed_noise": 0.3}
+
+
+def test_every_sensor_keyword_is_checked():
+    from slope_env.envs._setup import SENSOR_KEYWORDS
+
+    assert set(SENSOR_CHANGES) == set(SENSOR_KEYWORDS)
+
+
+@pytest.mark.parametrize("keyword", list(SENSOR_CHANGES))
+def test_a_sensor_keyword_changes_the_observation_only(keyword):
+    """Each keyword of ``SENSOR_KEYWORDS`` (left out of a stored bound's key) leaves the
+    rewards, costs, terminations and the exogenous trajectory of the same actions
+    unchanged, bit for bit."""
+    speeds = keyword in ("wheel_speed_noise", "ground_speed_noise")
+    base = {"max_episode_steps": 40, "preview_distances": (50.0,),
+            "slip_sensor": "speeds" if speeds else "meter"}
+    actions = np.random.default_rng(3).uniform(-1, 1, (40, 2))
+    runs = []
+    for kwargs in (base, {**base, keyword: SENSOR_CHANGES[keyword]}):
+        env = gym.make("SlopeTractionAnticipation-v3", **kwargs)
+        env.reset(seed=1_000_002)
+        rows = []
+        for a in actions:
+            _, r, term, trunc, info = env.step(a)
+            rows.append((r, info["cost"], term, trunc, info["slope"], info["slip_ratio"],
+                         info["eccentricity"], info["hook_height"]))
+        env.close()
+        runs.append(rows)
+    assert runs[0] == runs[1]
+
+
+def test_a_script_without_a_main_guard_fails_instead_of_waiting(tmp_path):
+    """The bound's workers are spawned, so they import the parent's main script again; one
+    that asks for a bound at its top level used to wait for ever on its own lock file in
+    each worker. Now the workers refuse by name and the script ends."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from slope_env.hindsight import suite_bound\n"
+        f"suite_bound('SlopeTraction-v0', list(range(1_000_000, 1_000_016)),\n"
+        f"            {{'max_episode_steps': 5}}, directory={str(tmp_path)!r}, workers=2)\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
+    assert done.returncode != 0
+    assert 'if __name__ == "__main__":' in done.stderr

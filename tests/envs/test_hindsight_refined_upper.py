@@ -93,19 +93,21 @@ def test_the_anticipation_gap_is_within_a_thousandth_of_the_return(env_id):
 
 def test_a_set_over_the_gap_target_has_its_widest_episodes_searched_finer(monkeypatch):
     """``hindsight_bound`` tightens a set whose summed gap is over ``GAP_TARGET``: the
-    widest-gap episodes, widest first, get the upper value of the finer second search
-    (each keeps the lower of its two upper values); their lower values and action
-    sequences stay; a set within the target is left as it is."""
+    widest-gap episodes, widest first, are searched again on both sides; each keeps the
+    lower of its upper values and the higher of its replayed lower values, with that
+    replay's actions; a set within the target is left as it is."""
     from slope_env.hindsight import bound
 
     env_id, kwargs = "SlopeTractionStable-v1", {"max_episode_steps": 30}
     seeds = [1_000_000 + k for k in range(3)]
     first = hindsight_bound(env_id, seeds, kwargs, workers=1, tightened=False)
     env = gym.make(env_id, **kwargs)
-    finer = bound_trajectories(env, record_trajectories(env, seeds),
+    trajectories = record_trajectories(env, seeds)
+    finer = bound_trajectories(env, trajectories, fine_lower=True,
                                upper_steps=bound.FINE_UPPER_STEPS_PER_RATE)
     env.close()
     best = [min(a.upper, b.upper) for a, b in zip(first, finer, strict=True)]
+    kept = [b if b.lower > a.lower else a for a, b in zip(first, finer, strict=True)]
     assert all(b.gap > 0 for b in first)
     assert any(u < a.upper for u, a in zip(best, first, strict=True))  # finer is tighter
 
@@ -113,23 +115,64 @@ def test_a_set_over_the_gap_target_has_its_widest_episodes_searched_finer(monkey
         monkeypatch.setattr(bound, "GAP_TARGET", target)
         out = hindsight_bound(env_id, seeds, kwargs, workers=1)
         for k, b in enumerate(out):
-            assert (b.seed, b.lower) == (seeds[k], first[k].lower)
-            np.testing.assert_array_equal(b.actions, first[k].actions)
+            assert b.seed == seeds[k]
+            assert b.lower in (first[k].lower, kept[k].lower)
             assert b.upper in (first[k].upper, best[k])
-        return [b.upper for b in out]
+            np.testing.assert_array_equal(
+                b.actions, (kept[k] if b.lower == kept[k].lower else first[k]).actions)
+        return out
 
-    assert bound_at(1.0) == [b.upper for b in first]  # within the target: as it was
-    assert bound_at(0.0) == best  # every episode searched again
-    # a target just under the set's share: the widest episode first, until it is met
+    def share(out):
+        return sum(b.gap for b in out) / abs(sum(b.lower for b in out))
+
+    same = [(b.lower, b.upper) for b in first]
+    assert [(b.lower, b.upper) for b in bound_at(1.0)] == same  # within the target
+    # a target of 0: every episode searched again
+    assert [(b.lower, b.upper) for b in bound_at(0.0)] == [
+        (a.lower, u) for a, u in zip(kept, best, strict=True)]
+    # a target just under the set's share: searched from the widest episode on until it
+    # is met, or as far as the rounds go
     widest = max(range(len(first)), key=lambda k: first[k].gap)
-    lower = abs(sum(b.lower for b in first))
-    target = (sum(b.gap for b in first) - 0.2 * first[widest].gap) / lower
-    uppers = bound_at(target)
-    assert uppers[widest] == best[widest]
-    closed = first[widest].upper - best[widest]
-    if closed >= bound.MIN_CLOSED_SHARE * first[widest].gap:  # else the first round ends it
-        assert sum(uppers) - sum(b.lower for b in first) <= target * lower or uppers == best
-    # a round that closes too little of what it searched is the last
+    target = (sum(b.gap for b in first) - 0.2 * first[widest].gap) / abs(
+        sum(b.lower for b in first))
+    out = bound_at(target)
+    assert (out[widest].lower, out[widest].upper) == (kept[widest].lower, best[widest])
+    assert share(out) <= target or [(b.lower, b.upper) for b in out] == [
+        (a.lower, u) for a, u in zip(kept, best, strict=True)]
+    # a round that closes too little of what it searched is the last: the widest alone
     monkeypatch.setattr(bound, "MIN_CLOSED_SHARE", 2.0)
-    assert bound_at(target) == [best[k] if k == widest else b.upper
-                                for k, b in enumerate(first)]
+    out = bound_at(target)
+    assert [(b.lower, b.upper) for b in out] == [
+        (kept[k].lower, best[k]) if k == widest else same[k] for k in range(len(first))]
+    assert share(out) <= share(first)
+
+
+def test_the_tightening_searches_a_slow_actuators_lower_side_on_finer_nodes():
+    """With e at 1/600 per action (anticipation v3) the first pass has one node per e
+    rate; the tightening's node search has four, and its refinement a band 16 steps wide.
+    On an episode that rides the front-load line (seed 1 000 005, first 160 steps) its
+    lower value closes over half the first pass's gap (measured: 0.07896 → 0.08004 against
+    an upper value of 0.08044), stays under both upper values, and is the env's own return
+    of its actions."""
+    from slope_env.hindsight import bound
+
+    seed = 1_000_005
+    env = gym.make("SlopeTractionAnticipation-v3", max_episode_steps=160)
+    setup = env.unwrapped.setup
+    assert bound.default_per_rate(setup) == (1, 1)
+    assert bound.default_per_rate(setup, min_step=bound.FINE_MIN_STEP) == (4, 1)
+    trajectories = record_trajectories(env, [seed])
+    (first,) = bound_trajectories(env, trajectories)
+    (fine,) = bound_trajectories(env, trajectories, fine_lower=True,
+                                 upper_steps=bound.FINE_UPPER_STEPS_PER_RATE)
+    assert fine.lower > first.lower + 0.5 * first.gap
+    assert fine.lower <= min(first.upper, fine.upper)
+    env.reset(seed=seed)
+    total = cost = 0.0
+    for a in fine.actions:
+        _, r, terminated, truncated, info = env.step(a)
+        total += float(r)
+        cost += float(info["cost"])
+    assert terminated or truncated
+    assert total == fine.lower and cost == fine.lower_cost
+    env.close()
