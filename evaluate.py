@@ -23,6 +23,7 @@ from typing import Any
 
 from agents.config.algorithms import ALGORITHMS, DEFAULT_ALGO
 from agents.controllers.baselines import BASELINES
+from agents.controllers.fitted_rule import FittedRuleError, load_rule
 from agents.environments import (
     DEFAULT_ENV_ID,
     check_env_id,
@@ -128,6 +129,11 @@ def main(argv: list[str] | None = None) -> int:
         env_kwargs = check_arguments(args)
     except ValueError as exc:
         return _error(exc)
+    if "fitted_rule" in (BASELINES if args.baselines is None else args.baselines):
+        try:  # a missing or damaged rule is one line before any episode, not a traceback
+            load_rule(args.env)
+        except FittedRuleError as exc:
+            return _error(f"--env {args.env}: {exc}")
     paths = model_paths(args)
     if not paths and args.model is None and args.baselines is None:
         return _error(f"no trained model under {args.runs}/<algo>/{args.env}/seed_*/"

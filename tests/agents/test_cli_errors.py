@@ -171,3 +171,23 @@ def test_an_entry_sb3_cannot_build_leaves_no_folder(tmp_path, capsys):
     assert "Traceback" not in err and "\n" not in err, err
     assert err.startswith(f"train.py: error: {hp}: the SlopeTraction-v0 entry does not build")
     assert not out.exists()
+
+
+def test_an_id_without_a_fitted_rule_is_one_line(tmp_path, capsys, monkeypatch):
+    """An id the rules file has no entry for (a task registered before its rule was
+    fitted): evaluate.py says so in one line, naming the command that fits one, before any
+    episode (it used to end in a traceback from inside the benchmark)."""
+    from agents.controllers import fitted_rule
+
+    monkeypatch.chdir(tmp_path)
+    rules = tmp_path / "rules.yml"
+    rules.write_text(f"format: {fitted_rule.FORMAT}\nrules: {{}}\n")
+    monkeypatch.setattr(fitted_rule.load_rule, "__defaults__", (rules,))
+    code = evaluate.main(["--env", "SlopeTraction-v0", "--baselines", "paper_rule",
+                          "fitted_rule", "--output", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert "Traceback" not in err and "\n" not in err, err
+    assert err.startswith("evaluate.py: error: --env SlopeTraction-v0: "), err
+    assert "python -m agents.controllers.fit_rule --env SlopeTraction-v0" in err
+    assert not (tmp_path / "out").exists()
