@@ -152,7 +152,7 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
         if not is_slope_task(task):
             record["agents"] = {}  # no optimum, no baselines: learners show raw return
         else:
-            pool = EnvPool(task, min(matrix.n_episodes, 25))
+            pool = _suite_pool(task, matrix)
             record["agents"] = {
                 name: _suite_record(evaluate_on_suite(make_baseline(name, pool.envs[0]),
                                                       name, pool, seeds))
@@ -172,7 +172,7 @@ def run_trial(trial: dict[str, Any], matrix: Matrix, out: Path) -> dict[str, Any
         t_eval = time.perf_counter()
         models = load_models([Path(run_dir) / MODEL_FILE], task, {})
         agent = next(iter(models.values()))
-        pool = EnvPool(task, min(matrix.n_episodes, 25))
+        pool = _suite_pool(task, matrix)
         record["agents"] = {trial["algo"]: _suite_record(
             evaluate_on_suite(agent, trial["algo"], pool, seeds))}
         pool.close()
@@ -188,26 +188,35 @@ def learner_model(matrix: Matrix, trial: dict[str, Any], out: Path) -> Path:
     return train_config(matrix, trial, out).run_dir() / MODEL_FILE
 
 
-#: How close a replayed episode must come to its record (a replay in a pool of another
-#: size may round the policy's last bits differently, and a policy that reads the
-#: mechanism's position carries the difference on: seen 6e-6 on a return of -0.6 from A2C
-#: on `SlopeTractionAnticipation-v2`, 2026-12-22; a forged number is far off).
+#: How close a replayed episode must come to its record (the replay runs the episode's
+#: pool as the trial did, so it is exact where the model loads to the same bits; a policy
+#: replayed alone rounds differently and carries the difference on: seen 6e-6 on a return
+#: of -0.6 from A2C on `SlopeTractionAnticipation-v2`, up to 3e-2 from SAC and TD3 on
+#: anticipation v3, 2026-12-22; a forged number is far off).
 REPLAY_RTOL, REPLAY_ATOL = 1e-5, 1e-4
+
+
+#: Episodes a trial runs side by side on the suite (and its records are replayed so).
+SUITE_POOL_SIZE = 25
+
+
+def _suite_pool(task: str, matrix: Matrix) -> EnvPool:
+    return EnvPool(task, min(matrix.n_episodes, SUITE_POOL_SIZE))
 
 
 def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
                    rng: np.random.Generator | None = None) -> str | None:
-    """Replay one suite episode of each agent of a finished trial's ``record`` (an episode
-    drawn from ``rng``; the random agent: its first pool of episodes, as it ran them) and
-    say where the record disagrees (None: it checks). A learner is loaded from its run
-    folder in ``out`` (as data, as ``evaluate.py`` loads it); a record whose model is gone
-    does not check."""
+    """Replay one pool of suite episodes of each agent of a finished trial's ``record`` (the
+    pool holding an episode drawn from ``rng``; the random agent: its first pool), run as
+    the trial ran them, and say where the record disagrees (None: it checks). A learner is
+    loaded from its run folder in ``out`` (as data, as ``evaluate.py`` loads it); a record
+    whose model is gone does not check."""
     rng = rng if rng is not None else np.random.default_rng()
     trial = next(t for t in matrix.trials() if t["key"] == record["key"])
     if not record["agents"]:
         return None
     seeds = suite_seeds(matrix.n_episodes)
-    pool = EnvPool(trial["task"], min(matrix.n_episodes, 25))
+    pool = _suite_pool(trial["task"], matrix)
     try:
         if trial["kind"] == "learner":
             model = learner_model(matrix, trial, out)
@@ -219,8 +228,12 @@ def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
         else:
             runs = {name: make_baseline(name, pool.envs[0]) for name in record["agents"]}
         for name, agent in runs.items():
-            picked = (np.arange(pool.size) if name == "random"
-                      else np.array([rng.integers(matrix.n_episodes)]))
+            # the episode's whole chunk of the pool, as the trial ran it: an agent's actions
+            # may depend on the batch (a float32 policy rounds differently by batch size,
+            # and on a slow mechanism that grows to 1e-2 of a return)
+            first = 0 if name == "random" else int(rng.integers(matrix.n_episodes))
+            first -= first % pool.size
+            picked = np.arange(first, min(first + pool.size, matrix.n_episodes))
             got = evaluate_on_suite(agent, name, pool, seeds[picked])
             want = np.asarray(record["agents"][name]["returns"], dtype=np.float64)[picked]
             if not np.allclose(got.returns, want, rtol=REPLAY_RTOL, atol=REPLAY_ATOL):

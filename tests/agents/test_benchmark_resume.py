@@ -153,3 +153,28 @@ def test_forged_baseline_numbers_do_not_show_on_the_leaderboard(baselines_done, 
     assert "paper_rule's suite episode" in res["rejected_trials"][key]
     board = leaderboard_markdown(res, [])
     assert "does not check" in board and key in board
+
+
+def test_a_record_is_replayed_in_the_pool_the_trial_ran_it_in(tmp_path, monkeypatch):
+    """An agent's actions may depend on the batch its observations come in (a float32
+    policy's matmul rounds differently by batch size; on a slow mechanism the difference
+    grew to 3e-2 of a return, SAC and TD3 on anticipation v3, 2026-12-22, and genuine
+    records were rejected): the check replays the episode's whole pool as the trial ran
+    it, so a genuine record of such an agent checks, and a forged one still does not."""
+    import numpy as np
+
+    import agents.sweep.trials as trials
+
+    class BatchMean:  # each action depends on every observation of its batch
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.tanh(obs[:, :2] - obs[:, :2].mean(axis=0)).astype(np.float32), state
+
+    monkeypatch.setattr(trials, "make_baseline", lambda name, env: BatchMean())
+    record = run_trial(FORGE.trials()[0], FORGE, tmp_path)
+    returns = record["agents"]["paper_rule"]["returns"]
+    assert len(set(returns)) > 1
+    for seed in range(3):
+        assert trials.replay_problem(record, FORGE, tmp_path,
+                                     np.random.default_rng(seed)) is None
+    record["agents"]["paper_rule"]["returns"] = [r + 1e-3 for r in returns]
+    assert "paper_rule's suite episode" in trials.replay_problem(record, FORGE, tmp_path)
