@@ -230,7 +230,7 @@ def replay_problem(record: dict[str, Any], matrix: Matrix, out: Path,
         for name, agent in runs.items():
             # the episode's whole chunk of the pool, as the trial ran it: an agent's actions
             # may depend on the batch (a float32 policy rounds differently by batch size,
-            # and on a slow mechanism that grows to 1e-2 of a return)
+            # and on a slow mechanism that grows to 3e-2 of a return)
             first = 0 if name == "random" else int(rng.integers(matrix.n_episodes))
             first -= first % pool.size
             picked = np.arange(first, min(first + pool.size, matrix.n_episodes))

@@ -48,15 +48,14 @@ log = logging.getLogger("slope_env.hindsight")
 _NAMES = ("seed", "lower", "upper", "lower_cost", "search_value", "actions", "n_actions")
 
 
-def _description(env: Any, env_kwargs: dict[str, Any], seeds: Sequence[int]
-                 ) -> dict[str, Any]:
+def _description(env: Any, seeds: Sequence[int]) -> dict[str, Any]:
     setup = setup_of(env)
     here = Path(__file__).resolve().parent
     models = ([setup.model] if setup.pool is None
               else [setup.pool.models[k] for k in range(len(setup.pool.models))])
     spec = env.spec
-    task = {k: v for k, v in {**spec.kwargs, **env_kwargs}.items()
-            if k not in SENSOR_KEYWORDS}
+    # gymnasium.make puts the keywords it was given in spec.kwargs, the time limit apart
+    task = {k: v for k, v in spec.kwargs.items() if k not in SENSOR_KEYWORDS}
     return {"kind": "hindsight-bound", "entry_point": str(spec.entry_point),
             "max_episode_steps": spec.max_episode_steps,
             "env_kwargs": json.dumps(task, sort_keys=True, default=str),
@@ -132,7 +131,7 @@ def suite_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any] | 
     env_kwargs = dict(env_kwargs or {})
     env = make_episode_env(env_id, env_kwargs)
     try:
-        description = _description(env, env_kwargs, seeds)
+        description = _description(env, seeds)
         folder = cache_dir() if directory is None else Path(directory)
         path = folder / f"bound-{key_of(description)}.npz"
         with _turn(path.with_suffix(".lock")):
