@@ -274,7 +274,21 @@ def plot_sample_efficiency(tables: dict[str, dict[str, Any]], path: Path) -> Pat
         ax.set_xticks(table["budgets"], [_steps_label(b) for b in table["budgets"]])
         ax.minorticks_off()
         ax.set_title(f"{task}: paper's rule 0, hindsight bound 1 (95 % CIs)", fontsize=10)
-        ax.legend(fontsize=8, loc="best")
+    # one legend for every panel (each panel's own covered its curves): in the grid's first
+    # empty cell, else below the panels
+    handles: dict[str, Any] = {}
+    for ax in axes.flat[:n]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    if n < rows * cols:
+        spare = axes.flat[n]
+        spare.set_visible(True)
+        spare.axis("off")
+        spare.legend(list(handles.values()), list(handles), loc="center", fontsize=11,
+                     frameon=False)
+    else:
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                   ncols=min(len(handles), 4), fontsize=10, frameon=False)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)

@@ -1,6 +1,7 @@
 """The sweep (:func:`run_sweep`): every unfinished trial of a matrix run as a Ray Tune
 trial (:func:`agents.sweep.trials.tune_trainable`), on an embedded local Ray bound to the
-loopback interface or on a running cluster, recorded in ``sweeps.json``."""
+loopback interface or on a running cluster, recorded in ``sweeps.json``. On the embedded
+Ray each task's suite bound is computed first, on every CPU (:func:`suite_bounds`)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ from agents.sweep.ledger import (
     read_sweeps,
     write_json,
 )
-from agents.sweep.matrix import Matrix
+from agents.evaluation.suite import suite_seeds
+from agents.sweep.matrix import Matrix, is_slope_task
 from agents.sweep.trials import tune_trainable
 
 
@@ -58,6 +60,9 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     sweep["finished"] = False  # until it is: a killed sweep stays on record as unfinished
     write_json(history_path, [*history, sweep])
     if pending:
+        if not address:  # on a cluster each node computes (or reads) its own
+            sweep["bounds"] = suite_bounds(matrix, pending, num_cpus or os.cpu_count() or 1)
+            write_json(history_path, [*history, sweep])
         os.environ.setdefault("RAY_AIR_NEW_OUTPUT", "1")
         if address:
             ray.init(address=address, log_to_driver=False)
@@ -87,6 +92,33 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
     sweep["finished"] = True
     write_json(history_path, [*history, sweep])
     return sweep
+
+
+def suite_bounds(matrix: Matrix, pending: list[dict[str, Any]], workers: int
+                 ) -> dict[str, float | None]:
+    """The hindsight bound of each pending trial's task suite
+    (:func:`slope_env.hindsight.suite_bound`), computed in ``workers`` processes before
+    any trial starts, or read from the cache: a trial's equal-budget evaluations score
+    against it, and inside a trial it would take one CPU while the task's other trials
+    wait on its lock. Per task the seconds it took, None where the bound does not cover
+    the task (the greedy oracle is its top)."""
+    from slope_env.hindsight import BoundError, suite_bound
+
+    seeds = [int(s) for s in suite_seeds(matrix.n_episodes)]
+    seconds: dict[str, float | None] = {}
+    for task in dict.fromkeys(t["task"] for t in pending):
+        if not is_slope_task(task):
+            continue
+        start = time.perf_counter()
+        try:
+            suite_bound(task, seeds, workers=workers)
+        except BoundError:
+            seconds[task] = None
+            continue
+        seconds[task] = time.perf_counter() - start
+        print(f"benchmark: the hindsight bound of {task}'s {len(seeds)} suite episodes "
+              f"({seconds[task]:.0f} s)", flush=True)
+    return seconds
 
 
 #: Seconds a connection to ``--address`` may take before the sweep gives up.

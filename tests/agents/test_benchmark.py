@@ -35,6 +35,24 @@ def _tiny(**kw) -> Matrix:
     return Matrix(**base)
 
 
+def test_the_sweep_takes_each_tasks_bound_before_its_trials(monkeypatch):
+    """``suite_bounds``: the bound of every pending trial's task (once per task, a task the
+    bound does not cover left out), then read from the cache, never computed again."""
+    from agents.sweep import ray_tune
+    from slope_env.hindsight import store
+
+    matrix = _tiny(tasks=[TASK, "Pendulum-v1"], seeds=[0, 1], n_episodes=10)
+    first = ray_tune.suite_bounds(matrix, matrix.trials(), workers=1)
+    assert set(first) == {TASK} and first[TASK] >= 0.0
+
+    def computed(*args, **kwargs):
+        raise AssertionError("the bound was computed again")
+
+    monkeypatch.setattr(store, "hindsight_bound", computed)
+    again = ray_tune.suite_bounds(matrix, matrix.trials(), workers=1)
+    assert set(again) == {TASK}
+
+
 def test_matrix_rejects_bad_input():
     with pytest.raises(ValueError, match="unknown algorithm"):
         Matrix.build(["no_such_algo"])
@@ -187,6 +205,14 @@ def test_a_killed_sweep_restarts_where_it_stopped(quick_sweep):
             assert len(runs) == 1, trial["key"]  # finished before the kill: not rerun
     sweeps = json.loads((out / "sweeps.json").read_text())
     assert [s["finished"] for s in sweeps] == [False, True]
+    # each pending trial's task's suite bound, before the first trial (then cached)
+    pending = [{t["task"] for t in matrix.trials()},
+               {t["task"] for t in matrix.trials() if t["key"] not in done_before}]
+    for sweep, tasks in zip(sweeps, pending, strict=True):
+        assert set(sweep["bounds"]) == tasks
+        assert all(isinstance(s, float) and s >= 0 for s in sweep["bounds"].values())
+    for task in pending[1]:
+        assert f"hindsight bound of {task}'s 20 suite episodes" in second.stdout
     assert sweeps[1]["already_done"] == len(done_before)
     assert sorted(sweeps[1]["ran"]) == sorted(t["key"] for t in matrix.trials()
                                               if t["key"] not in done_before)
