@@ -179,6 +179,10 @@ def run_benchmark(bench: Benchmark, models: dict[str, Agent],
             agg["gain_over_paper_rule"] = _aggregate(gains, seed)
             agg["runs"] = runs
             agg["per_run_score"] = [report["agents"][n]["normalized_score"] for n in runs]
+            # the (runs x blocks) matrices the aggregates are computed from, so that runs
+            # in different reports can be compared (rliable's probability of improvement)
+            agg["block_scores"] = matrix.tolist()
+            agg["block_gains"] = gains.tolist()
             report["aggregate"][algo] = agg
         report["acceptance"] = {
             n: {

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from agents.evaluation.suite import suite_seeds
 from agents.sweep.driver import driver_identity
 from agents.sweep.ledger import (
     SWEEPS_FILE,
@@ -22,7 +23,6 @@ from agents.sweep.ledger import (
     read_sweeps,
     write_json,
 )
-from agents.evaluation.suite import suite_seeds
 from agents.sweep.matrix import Matrix, is_slope_task
 from agents.sweep.trials import tune_trainable
 

@@ -127,6 +127,14 @@ def test_every_table_and_summary_line_names_the_algorithm():
     assert report["agents"]["greedy_oracle"]["kind"] == "baseline"
     assert set(report["aggregate"]) == {"a2c", "sac"}
     assert report["aggregate"]["a2c"]["runs"] == ["a2c_seed_0", "a2c_seed_1"]
+    # the (runs x blocks) matrices behind the aggregates: the paper's rule under another
+    # label gains 0 on every block, and scores what the paper's rule scores there
+    gains = np.array(report["aggregate"]["a2c"]["block_gains"])
+    scores = np.array(report["aggregate"]["a2c"]["block_scores"])
+    assert gains.shape == scores.shape == (2, 2)
+    np.testing.assert_allclose(gains, 0.0, atol=1e-12)
+    np.testing.assert_allclose(scores[0], scores[1], rtol=0, atol=0)
+    assert report["aggregate"]["a2c"]["iqm"] == pytest.approx(np.mean(scores))
     table = markdown_table(report)
     assert "a2c over 2 run(s)" in table and "sac over 1 run(s)" in table
     assert "PPO" not in table and "ppo" not in table
