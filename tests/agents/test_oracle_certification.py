@@ -53,17 +53,25 @@ def test_the_experiments_take_the_per_step_optimum_away():
     assert "SlopeTractionStable-v1" in PER_STEP_IDS
 
 
-#: Suite episodes per id: ten where the per-step claims are tested, four where only the
-#: bound's is (its search is the fixture's cost: some 8 s an episode on the slow actuators).
-EPISODES, BOUND_ONLY_EPISODES = 10, 4
+#: Suite episodes per id: ten where the per-step claims are tested, of their first 100
+#: steps (the claims hold per step; the bound's search, the fixture's cost, is in proportion
+#: to the steps; a cost limit stays per episode); four whole ones where only the bound's is
+#: (some 8 s an episode on the slow actuators; there a late oracle makes up for its start
+#: over the episode, so a shorter one would favour the set points).
+EPISODES, BOUND_ONLY_EPISODES, PER_STEP_EPISODE_STEPS = 10, 4, 100
 
 
 @pytest.fixture(scope="module", params=list(ENV_IDS))
 def bench(request):
     env_id = request.param
-    n = EPISODES if env_id in PER_STEP_IDS else BOUND_ONLY_EPISODES
-    out = run_benchmark(Benchmark(env_id, n_episodes=n, n_blocks=2, n_slopes=3, n_slips=3,
-                                  settle_steps=40, pool_size=10), models={})
+    per_step = env_id in PER_STEP_IDS
+    kwargs = {"max_episode_steps": PER_STEP_EPISODE_STEPS} if per_step else {}
+    out = run_benchmark(Benchmark(env_id, n_episodes=EPISODES if per_step else
+                                  BOUND_ONLY_EPISODES, n_blocks=2, n_slopes=3, n_slips=3,
+                                  settle_steps=40, pool_size=10, env_kwargs=kwargs), models={})
+    if per_step:
+        assert max(ep.rewards.size for ep in out["results"]["untuned"].episodes) == (
+            PER_STEP_EPISODE_STEPS)
     return env_id, out
 
 

@@ -156,6 +156,7 @@ def test_evaluate_cli_scores_a_tampered_model_as_the_genuine_one(tmp_path):
     for run in (genuine, tampered):
         out = tmp_path / f"report_{run.name}"
         assert evaluate.main(["--model", str(run), "--output", str(out), "--episodes", "2",
+                              "--quick",  # the coarse policy map: the same check, quicker
                               "--baselines", "greedy_oracle", "untuned"]) == 0
         scores.append(json.loads((out / "report.json").read_text())["agents"]["ppo"])
     assert not marker.exists()
