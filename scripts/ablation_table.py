@@ -34,7 +34,7 @@ def main(folder: str) -> None:
                      agents["reachable_greedy"]["gain_over_paper_rule"],
                      agents["fitted_rule"]["gain_over_paper_rule"]))
         if "block_gains" in aggregate:  # reports written before it have no matrix
-            suite = json.dumps(report["suite"]["seeds"]) + str(report["suite"]["n_blocks"])
+            suite = (*report["suite"]["seeds"], report["suite"]["n_blocks"])
             gains[name] = (suite, np.array(aggregate["block_gains"]))
     print("| variant | id | PPO IQM gain [95 % CI] | per seed | PPO mean cost / episode "
           "| greedy_oracle | reachable_greedy | fitted_rule |")

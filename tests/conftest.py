@@ -10,6 +10,12 @@ keeps its place after them.
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
 LONGEST_FIRST = (
     "tests/agents/test_benchmark.py",  # benchmark.py --quick, killed and restarted
     "tests/agents/test_oracle_certification.py",  # every id's suite bound and baselines
@@ -30,3 +36,17 @@ def pytest_collection_modifyitems(config, items):
         return rank.get(path, len(LONGEST_FIRST))
 
     items.sort(key=key)  # stable: a module's own order is kept
+
+
+@pytest.fixture
+def project_script():
+    """A loader of the project's ``scripts/<name>.py`` as a module (they are not a package)."""
+    scripts = Path(__file__).resolve().parents[1] / "scripts"
+
+    def load(name: str) -> ModuleType:
+        spec = importlib.util.spec_from_file_location(name, scripts / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load

@@ -273,7 +273,7 @@ def plot_sample_efficiency(tables: dict[str, dict[str, Any]], path: Path) -> Pat
         ax.set_xscale("log")
         ax.set_xticks(table["budgets"], [_steps_label(b) for b in table["budgets"]])
         ax.minorticks_off()
-        ax.set_title(f"{task}: paper's rule 0, hindsight bound 1 (95 % CIs)", fontsize=10)
+        ax.set_title(f"{task}\npaper's rule 0, hindsight bound 1 (95 % CIs)", fontsize=10)
     # one legend for every panel (each panel's own covered its curves): in the grid's first
     # empty cell, else below the panels
     handles: dict[str, Any] = {}

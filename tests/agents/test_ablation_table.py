@@ -3,20 +3,10 @@ of improvement between variants scored on the same suite (from the reports' bloc
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "ablation_table.py"
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("ablation_table", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _report(folder: Path, name: str, block_gains, seeds=(1_000_000, 1_000_099)) -> None:
@@ -36,13 +26,14 @@ def _report(folder: Path, name: str, block_gains, seeds=(1_000_000, 1_000_099)) 
     (folder / f"eval_{name}" / "report.json").write_text(json.dumps(report))
 
 
-def test_a_variant_better_on_every_block_improves_with_probability_one(tmp_path, capsys):
+def test_a_variant_better_on_every_block_improves_with_probability_one(tmp_path, capsys,
+                                                                      project_script):
     rng = np.random.default_rng(0)
     low = rng.uniform(0.5, 0.6, (4, 10))
     _report(tmp_path, "gamma_0", low)
     _report(tmp_path, "gamma_0.9", low + 0.2)
     _report(tmp_path, "other_suite", low, seeds=(2_000_000, 2_000_099))
-    _script().main(str(tmp_path))
+    project_script("ablation_table").main(str(tmp_path))
     lines = capsys.readouterr().out.splitlines()
     table = {line.split(" | ")[0].strip("| "): line.split(" | ")[1:] for line in lines
              if line.startswith("| gamma") and "`" not in line}
