@@ -184,7 +184,7 @@ def measure(matrix, sample_steps: int, long_steps: int, folder: Path,
         print(json.dumps({task: entry}), flush=True)
     for algo in matrix.algorithms:
         runs = costs["learners"].setdefault(algo, {})
-        for task in (t for t in matrix.tasks if _runs_on(algo, t)):
+        for task in (t for t in matrix.tasks if matrix.runs_on(algo, t)):
             pair = runs.setdefault(task, {})
             long = min(long_steps, matrix.timesteps[algo])
             for name, steps in (("sample", sample_steps), ("long", long)):
@@ -199,12 +199,6 @@ def measure(matrix, sample_steps: int, long_steps: int, folder: Path,
 def _keep(costs: dict, path: Path | None) -> None:
     if path is not None:
         path.write_text(json.dumps(costs, indent=1))
-
-
-def _runs_on(algo: str, task: str) -> bool:
-    from agents.config.algorithms import ALGORITHMS
-
-    return ALGORITHMS[algo].runs_on(task)
 
 
 def _net(run: dict) -> float:

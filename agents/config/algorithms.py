@@ -98,12 +98,17 @@ ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [
     # the budgets of their Zoo files; docs/agents.md has what each reached on
     # SlopeTraction-v0 and in how much CPU time
     Algorithm("a2c", "stable_baselines3:A2C", budget=Budget(600_000, **_QUICK)),
-    # SAC: 10⁵ steps (its Zoo file: 1.5 × 10⁵) so that the default matrix fits an hour on
-    # 2 cores; seed 0 measured 0.9917 in 71 s of CPU at 10⁵, 0.9956 in 122 s at 1.5 × 10⁵
+    # SAC: 10⁵ steps (its Zoo file: 1.5 × 10⁵) and one gradient step per vector step (its
+    # Zoo file: 2), TD3's ratio, so that the default matrix fits an hour on 2 cores
+    # (docs/benchmark.md); seed 0 measured 0.9917 in 71 s of CPU at 10⁵ with 2, 0.9956 in
+    # 122 s at 1.5 × 10⁵, 0.9899 in 60 s at 1.5 × 10⁵ with 1
     Algorithm("sac", "stable_baselines3:SAC",
-              budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16)),
+              budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16,
+                            hyperparams={"gradient_steps": 1})),
+    # TD3: SAC's 10⁵ steps (its Zoo file: 1.5 × 10⁵), so that the two off-policy learners
+    # end at the same budget and ratio of gradient steps to samples
     Algorithm("td3", "stable_baselines3:TD3",
-              budget=Budget(150_000, quick_timesteps=4_096, quick_n_envs=16)),
+              budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16)),
     Algorithm("ddpg", "stable_baselines3:DDPG"),
     Algorithm("tqc", "sb3_contrib:TQC"),
     Algorithm("trpo", "sb3_contrib:TRPO"),

@@ -387,7 +387,11 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
     constrained = [t for t in matrix.tasks if limits[t] is not None]
     infeasible = {t: [r["agent"] for r in tasks[t] if not r.get("feasible", True)]
                   for t in constrained}
-    aggregated_tasks = [t for t in normalised_tasks if t not in beaten and t not in constrained]
+    # an experiment's control is that experiment with its help taken away: an ablation,
+    # not a task of its own (the default matrix runs it with one learner)
+    controls = {control for _, control in EXPERIMENT_CONTROLS.values()}
+    aggregated_tasks = [t for t in normalised_tasks
+                        if t not in beaten and t not in constrained and t not in controls]
 
     # rliable over the (run × (task, block)) matrix of normalised scores of every row that
     # has all the normalised tasks with the same runs

@@ -60,6 +60,11 @@ def registered_tasks() -> list[str]:
 EXPERIMENT_CONTROLS = {
     "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v3"),
 }
+#: The default matrix's learners on an experiment's control: what the help is worth to a
+#: learner is measured on the main one (the six-seed ablation in docs/experiments.md is
+#: its test); the other learners' trials there took 626 s, 8 % of the 2026-12-22
+#: matrix's trial time (docs/benchmark.md). A control named in ``--tasks`` runs every learner.
+CONTROL_ALGORITHMS = ("ppo",)
 #: The default matrix's tasks besides the experiments: the default task, and the newest
 #: constrained one (PPO-Lagrangian's). The other registered ids run with ``--tasks``.
 DEFAULT_TASKS = ("SlopeTraction-v0", "SlopeTractionStable-v1")
@@ -108,6 +113,9 @@ class Matrix:
     quick: bool = False
     #: env-step budgets at which each learner is scored on the suite during training
     budgets: list[int] = field(default_factory=lambda: list(BUDGET_STEPS))
+    #: tasks only some of the matrix's algorithms run on: task -> those algorithms (the
+    #: default matrix's controls: :data:`CONTROL_ALGORITHMS`)
+    task_algorithms: dict[str, list[str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         known = matrix_algorithms()
@@ -117,7 +125,11 @@ class Matrix:
                              "(add a budget to its entry in agents.config.algorithms)")
         if not self.algorithms or not self.tasks or not self.seeds:
             raise ValueError("a matrix needs at least one algorithm, task and seed")
-        idle = [a for a in self.algorithms if not any(ALGORITHMS[a].runs_on(t) for t in self.tasks)]
+        for task, algos in self.task_algorithms.items():
+            if task not in self.tasks or not set(algos) <= set(self.algorithms):
+                raise ValueError(f"task_algorithms[{task!r}] = {algos}: the task must be one "
+                                 f"of {self.tasks} and the algorithms among {self.algorithms}")
+        idle = [a for a in self.algorithms if not any(self.runs_on(a, t) for t in self.tasks)]
         if idle:
             raise ValueError(f"{idle} run on none of the tasks {self.tasks} (they run on "
                              + "; ".join(f"{a}: {', '.join(ALGORITHMS[a].tasks or ())}"
@@ -131,6 +143,12 @@ class Matrix:
         if missing:
             raise ValueError(f"no timesteps for {missing}")
         self.budgets = check_budgets(self.budgets)
+
+    def runs_on(self, algo: str, task: str) -> bool:
+        """Whether ``algo`` has trials on ``task``: the registry's entry runs there
+        (:meth:`Algorithm.runs_on`) and :attr:`task_algorithms` does not leave it out."""
+        return ALGORITHMS[algo].runs_on(task) and algo in self.task_algorithms.get(
+            task, self.algorithms)
 
     def budgets_of(self, algo: str) -> list[int]:
         """The budgets ``algo`` reaches: those within its timesteps."""
@@ -157,6 +175,7 @@ class Matrix:
                 raise ValueError(f"--seeds {' '.join(map(str, bad))}: seeds must be >= 0 and "
                                  f"< {MAX_TRAINING_SEED} (training seeds stay apart from the "
                                  "evaluation seeds)")
+        defaults = not tasks
         tasks = list(tasks or (QUICK_TASKS if quick else default_tasks()))
         if algorithms is None:
             default = QUICK_ALGORITHMS if quick else DEFAULT_ALGORITHMS
@@ -175,16 +194,19 @@ class Matrix:
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True,
                        budgets=list(QUICK_BUDGET_STEPS))
+        controls = {c for _, c in EXPERIMENT_CONTROLS.values()} if defaults else set()
+        only = {t: [a for a in algorithms if a in CONTROL_ALGORITHMS]
+                for t in tasks if t in controls}
         return cls(algorithms, tasks, list(seeds or DEFAULT_SEEDS),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
-                   checkpoint_freq=100_000)
+                   checkpoint_freq=100_000, task_algorithms=only)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     def trials(self) -> list[dict[str, Any]]:
         """Every trial: one baselines trial per task (first: they are quick), then the learners
-        (each algorithm on the tasks it runs on, :meth:`Algorithm.runs_on`)."""
+        (each algorithm on the tasks it runs on, :meth:`runs_on`)."""
         out: list[dict[str, Any]] = [
             {"key": f"baselines/{task}", "kind": "baselines", "task": task}
             for task in self.tasks
@@ -192,5 +214,5 @@ class Matrix:
         out += [{"key": f"{algo}/{task}/seed_{seed}", "kind": "learner", "algo": algo,
                  "task": task, "seed": int(seed)}
                 for algo in self.algorithms for task in self.tasks for seed in self.seeds
-                if ALGORITHMS[algo].runs_on(task)]
+                if self.runs_on(algo, task)]
         return out

@@ -20,7 +20,13 @@ from agents.environments import MAX_TRAINING_SEED, SUITE_SEED_BASE, check_traini
 from agents.evaluation.suite import suite_seeds
 from agents.sweep.leaderboard import gather
 from agents.sweep.ledger import check_matrix, ledger_path, pending_trials, read_ledger
-from agents.sweep.matrix import EXPERIMENT_CONTROLS, Matrix, default_tasks, experiment_tasks
+from agents.sweep.matrix import (
+    CONTROL_ALGORITHMS,
+    EXPERIMENT_CONTROLS,
+    Matrix,
+    default_tasks,
+    experiment_tasks,
+)
 from agents.sweep.trials import run_trial, train_config
 from slope_env import EXPERIMENTS
 
@@ -78,12 +84,23 @@ def test_the_default_matrix_is_four_learners_on_the_default_tasks_and_every_expe
     trials = m.trials()
     everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
     assert len(everywhere) >= 4
+    # an experiment's control runs the main learner only
+    controls = [c for _, c in EXPERIMENT_CONTROLS.values()]
+    assert m.task_algorithms == {c: list(CONTROL_ALGORITHMS) for c in controls}
     for algo in everywhere:
-        assert {t["task"] for t in trials if t.get("algo") == algo} == set(m.tasks)
+        on = {t["task"] for t in trials if t.get("algo") == algo}
+        assert on == set(m.tasks) - (set() if algo in CONTROL_ALGORITHMS else set(controls))
     # PPO-Lagrangian prices a cost: it runs on the constrained task only
     assert {t["task"] for t in trials if t.get("algo") == "ppo_lagrangian"} == {
         "SlopeTractionStable-v1"}
-    assert len(trials) == len(m.tasks) * (1 + len(everywhere) * len(m.seeds)) + len(m.seeds)
+    assert len(trials) == (len(m.tasks) + len(m.seeds) * (
+        (len(m.tasks) - len(controls)) * len(everywhere) + len(controls) + 1))
+    # the control every learner runs where --tasks names it
+    named = Matrix.build(tasks=list(m.tasks))
+    assert named.task_algorithms == {}
+    assert {t["task"] for t in named.trials() if t.get("algo") == "sac"} == set(m.tasks)
+    with pytest.raises(ValueError, match="task_algorithms"):
+        dataclasses.replace(m, task_algorithms={controls[0]: ["recurrent_ppo"]})
     assert len({t["key"] for t in trials}) == len(trials)
     quick = Matrix.build(quick=True)
     assert quick.algorithms == ["ppo"] and quick.seeds == [0, 1]
@@ -105,6 +122,21 @@ def test_trials_keep_training_and_suite_seeds_apart(tmp_path):
         # the equal budgets within its own budget, on the trial's suite
         assert cfg.budgets == [1_000, 3_000, 10_000] and cfg.budget_episodes == m.n_episodes
     assert suite_seeds(m.n_episodes).min() >= SUITE_SEED_BASE
+
+
+def test_the_off_policy_learners_train_at_one_budget_and_update_ratio(tmp_path):
+    import yaml
+
+    m = Matrix.build(["sac", "td3"], tasks=[TASK])
+    assert m.timesteps["sac"] == m.timesteps["td3"]
+    ratios = {}
+    for trial in (t for t in m.trials() if t["kind"] == "learner" and t["seed"] == 0):
+        cfg = train_config(m, trial, tmp_path)
+        entry = yaml.safe_load(Path(cfg.hyperparams_file).read_text())[TASK]
+        ratios[trial["algo"]] = (entry["gradient_steps"], entry["train_freq"], entry["n_envs"])
+        assert entry["n_timesteps"] == m.timesteps[trial["algo"]]
+    # one gradient step per vector step of 16 envs, SAC's Zoo file's 2 laid over
+    assert ratios["sac"] == ratios["td3"] == (1, 1, 16)
 
 
 def test_train_config_names_the_trials_algorithm(tmp_path):

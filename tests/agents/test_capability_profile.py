@@ -4,6 +4,7 @@ capability_profile.png)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -193,3 +194,18 @@ def test_the_leaderboard_writes_the_profiles_table_and_figure(planted, planted_t
     assert [e["task"] for e in results["capability_profile"]["experiments"]] == [
         e["task"] for e in gather(m, out, n_resamples=50, replay=False)[
             "capability_profile"]["experiments"]]
+
+
+def test_a_control_run_by_one_learner_leaves_the_others_aggregates_whole(planted, planted_top):
+    # the default matrix runs an experiment's control with PPO only (CONTROL_ALGORITHMS):
+    # the control is an ablation, not a task of the aggregates, so SAC's stay over the rest
+    m = dataclasses.replace(planted["matrix"], task_algorithms={CONTROL: ["ppo"]})
+    res = gather(m, planted["out"], n_resamples=300, replay=False)  # planted records
+    assert res["aggregated_tasks"] == [t for t in TASKS if t != CONTROL]
+    for metric in ("normalized_score", "gain_over_paper_rule"):
+        assert {"ppo", "sac"} <= set(res["aggregates"][metric])
+        assert res["aggregates"][metric]["sac"]["n_tasks"] == (len(TASKS) - 1) * N_BLOCKS
+    control = next(e for e in res["capability_profile"]["experiments"] if e["task"] == CONTROL)
+    assert set(control["learners"]) == {"ppo"}
+    assert {r["agent"] for r in res["tasks"][CONTROL]} >= {"ppo", "paper_rule"}
+    assert "sac" not in {r["agent"] for r in res["tasks"][CONTROL]}
