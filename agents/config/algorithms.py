@@ -98,15 +98,15 @@ ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [
     # the budgets of their Zoo files; docs/agents.md has what each reached on
     # SlopeTraction-v0 and in how much CPU time
     Algorithm("a2c", "stable_baselines3:A2C", budget=Budget(600_000, **_QUICK)),
-    # SAC: 10⁵ steps (its Zoo file: 1.5 × 10⁵) and one gradient step per vector step (its
-    # Zoo file: 2), TD3's ratio, so that the default matrix fits an hour on 2 cores
-    # (docs/benchmark.md); seed 0 measured 0.9917 in 71 s of CPU at 10⁵ with 2, 0.9956 in
-    # 122 s at 1.5 × 10⁵, 0.9899 in 60 s at 1.5 × 10⁵ with 1
+    # SAC: 10⁵ steps (its Zoo file: 1.5 × 10⁵) so that the default matrix fits an hour on
+    # 2 cores; seed 0 measured 0.9917 in 71 s of CPU at 10⁵, 0.9956 in 122 s at 1.5 × 10⁵.
+    # Its Zoo file's 2 gradient steps per vector step stay: with 1 (TD3's ratio) the
+    # 2026-12-25 matrix's SAC gained −0.455 [−0.661, −0.333] on SlopeTraction-v0 against
+    # 0.802 [0.789, 0.814] with 2 (docs/benchmark.md)
     Algorithm("sac", "stable_baselines3:SAC",
-              budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16,
-                            hyperparams={"gradient_steps": 1})),
+              budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16)),
     # TD3: SAC's 10⁵ steps (its Zoo file: 1.5 × 10⁵), so that the two off-policy learners
-    # end at the same budget and ratio of gradient steps to samples
+    # end at the same env-step budget; it lost nothing measurable there (docs/benchmark.md)
     Algorithm("td3", "stable_baselines3:TD3",
               budget=Budget(100_000, quick_timesteps=4_096, quick_n_envs=16)),
     Algorithm("ddpg", "stable_baselines3:DDPG"),

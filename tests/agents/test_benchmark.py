@@ -124,7 +124,7 @@ def test_trials_keep_training_and_suite_seeds_apart(tmp_path):
     assert suite_seeds(m.n_episodes).min() >= SUITE_SEED_BASE
 
 
-def test_the_off_policy_learners_train_at_one_budget_and_update_ratio(tmp_path):
+def test_the_off_policy_learners_train_at_one_budget(tmp_path):
     import yaml
 
     m = Matrix.build(["sac", "td3"], tasks=[TASK])
@@ -135,8 +135,9 @@ def test_the_off_policy_learners_train_at_one_budget_and_update_ratio(tmp_path):
         entry = yaml.safe_load(Path(cfg.hyperparams_file).read_text())[TASK]
         ratios[trial["algo"]] = (entry["gradient_steps"], entry["train_freq"], entry["n_envs"])
         assert entry["n_timesteps"] == m.timesteps[trial["algo"]]
-    # one gradient step per vector step of 16 envs, SAC's Zoo file's 2 laid over
-    assert ratios["sac"] == ratios["td3"] == (1, 1, 16)
+    # their Zoo files' update ratios: SAC 2 gradient steps per vector step of 16 envs (1
+    # cost it most of its score, docs/benchmark.md), TD3 1
+    assert ratios == {"sac": (2, 1, 16), "td3": (1, 1, 16)}
 
 
 def test_train_config_names_the_trials_algorithm(tmp_path):
