@@ -1,6 +1,6 @@
 SlopeTractionEnergy-v1:
   n_envs: 16
-  n_timesteps: 150000
+  n_timesteps: 100000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False)
   learning_rate: 0.001
