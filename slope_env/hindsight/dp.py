@@ -18,7 +18,11 @@ mechanism drive each move is priced (:mod:`.moves`) at the slope of the step it 
   min_{λ≥0} max_corners (a + λ s), a violating one (cost 1) at most min_{λ≤k} of the same
   (k the hinge ``front_load_penalty_slope``, 0 without one: there a + k s is the reward
   exactly), and, without a cost limit, any point at most min_{0≤λ≤k}. A move between two
-  cells costs at least the price of the shortest move between their points. Every
+  cells costs at least the price of the shortest move between their points; optionally
+  (``edges=True``, :func:`tracks_edges`), with a mechanism drive, the state also holds an
+  edge of the cell per axis and a move costs the exact price between edges
+  (:func:`.moves.edge_window_max`: the cheapest path through a chain of cells has its
+  positions on the cells' edges). Every
   controller's (e, H) path passes through a chain of cells this search allows, earning
   no more than the cells' values and paying no less than their moves' prices: the result
   bounds every controller's return from above.
@@ -37,6 +41,7 @@ from slope_env.envs.table.grid import CH
 from .lattice import Lattice, node_values, reduce_table, rule_channels, subdivide_values
 from .moves import (
     cell_distance,
+    edge_window_max,
     move_coefficients,
     move_price,
     node_distance,
@@ -565,40 +570,90 @@ def _margins(setup: Any, lattice: Lattice, s: np.ndarray) -> np.ndarray:
     return out
 
 
-def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray) -> UpperResult:
-    """The upper value of each episode (see the module docstring)."""
+#: Whether the upper search on a drive task tracks an edge of its cell per axis by default
+#: (:func:`tracks_edges`). Off for now: on ``SlopeTractionEnergy-v0``'s suite it cut the
+#: gap from 6.5e-2 to 1.27e-2 of the return, still over the target, for 1562 CPU s against
+#: 181 (docs/bound.md, "Edges tracked"); ``upper(..., edges=True)`` and
+#: ``upper_on_alive(..., edges=True)`` use it.
+UPPER_EDGES = False
+
+
+def tracks_edges(setup: Any) -> bool:
+    """Whether the upper search's state holds an edge of its cell on each axis
+    (:func:`.moves.edge_window_max`) by default: with :data:`UPPER_EDGES` on, where moves
+    are priced (a mechanism drive), the mechanism can rest anywhere (no detents) and the
+    env places it exactly (no snap slack), so that a chain of cells cannot drift one cell
+    a step for free (docs/bound.md, "The mechanism drive")."""
+    return (UPPER_EDGES and getattr(setup, "mechanism_drive", None) is not None
+            and getattr(setup, "mechanism_detents", None) is None
+            and lattice_slack(setup) == (0.0, 0.0))
+
+
+def _doubled(x: np.ndarray) -> np.ndarray:
+    """(n, cells_e, cells_H, ...) to (n, 2 cells_e, 2 cells_H, ...): each cell's value at
+    both of its edges on each axis (the edge state's layout, cell c edge a at 2c + a)."""
+    return np.repeat(np.repeat(x, 2, axis=1), 2, axis=2)
+
+
+def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
+          edges: bool | None = None) -> UpperResult:
+    """The upper value of each episode (see the module docstring). Where ``edges``
+    (default :func:`tracks_edges`), the search's state is a cell and an edge of it on each
+    axis; ``to_go`` keeps each cell's best over its edges (an upper value there still)."""
     n, steps = episodes.slope.shape
     ne, nh = lattice.shape
     nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
     coef = move_coefficients(setup, episodes.slope)
     cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
+    edges = (tracks_edges(setup) if edges is None else edges) and coef is not None
+    k2 = 2 if edges else 1  # states per cell along each axis
+    slack = lattice_slack(setup)
     clip = _reach_clips(setup, lattice, episodes.start)
     # outside the cells reachable by each step's action nothing is searched: there the
     # values stay −inf, as the search would find them
     to_go = np.full((n, steps, ne - 1, nh - 1, nb), -np.inf)
     step = np.full((n, steps, ne - 1, nh - 1, 2), -np.inf)
     margin = np.empty((n, steps))
-    window, after = None, None
+    window, after, q = None, None, None
     for t in range(steps - 1, -1, -1):
         (e0, e1), (h0, h1) = box = _reach_box(clip[0], t, ne - 1), _reach_box(clip[1], t, nh - 1)
         s = _with_run_rewards(setup, surf[:, t, e0:e1 + 1, h0:h1 + 1],
                               lattice.eccentricity[e0:e1 + 1], lattice.hook_height[h0:h1 + 1],
                               episodes.slope[:, t], episodes.slip_ratio[:, t])
         corners, inside = _reachable_corners(s, _clips_from(clip, (e0, h0)), t)
+        if edges:
+            corners = [[_doubled(c) for c in channel] for channel in corners]
+            inside = _doubled(inside)
         mg = _margins(setup, lattice, surf[:, t])
         gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
         if window is None:
-            cont = np.zeros((n, e1 - e0, h1 - h0, nb))
+            cont = np.zeros((n, k2 * (e1 - e0), k2 * (h1 - h0), nb))
         else:  # this step's box lies inside the next step's
-            cont = window[:, e0 - after[0][0]:e1 - after[0][0], h0 - after[1][0]:h1 - after[1][0]]
-        q, step[:, t, e0:e1, h0:h1] = _cell_step(setup, corners, inside, cont, mg, gain)
-        to_go[:, t, e0:e1, h0:h1], margin[:, t] = q, mg[:, 0, 0]
-        window, after = priced_window_max(q, lattice.cell_reach,
-                                          None if coef is None else coef[:, t], cell_dists), box
-    value = np.array([np.max(_first_window(setup, lattice.eccentricity, lattice.hook_height,
-                                           episodes.start[k],
-                                           None if coef is None else coef[k, 0])
-                             + to_go[k, 0, ..., 0]) for k in range(n)])
+            a0, b0 = k2 * (e0 - after[0][0]), k2 * (h0 - after[1][0])
+            cont = window[:, a0:a0 + k2 * (e1 - e0), b0:b0 + k2 * (h1 - h0)]
+        q, here = _cell_step(setup, corners, inside, cont, mg, gain)
+        if edges:
+            to_go[:, t, e0:e1, h0:h1] = q.reshape(n, e1 - e0, 2, h1 - h0, 2, nb).max(axis=(2, 4))
+            step[:, t, e0:e1, h0:h1] = here[:, ::2, ::2]
+        else:
+            to_go[:, t, e0:e1, h0:h1], step[:, t, e0:e1, h0:h1] = q, here
+        margin[:, t] = mg[:, 0, 0]
+        if edges:
+            window = edge_window_max(q, lattice.cell_reach, coef[:, t],
+                                     (lattice.eccentricity[e0:e1 + 1],
+                                      lattice.hook_height[h0:h1 + 1]), slack)
+        else:
+            window = priced_window_max(q, lattice.cell_reach,
+                                       None if coef is None else coef[:, t], cell_dists)
+        after = box
+    # the first move, from the start into a cell (its price to the cell's nearest point)
+    (e0, e1), (h0, h1) = _reach_box(clip[0], 0, ne - 1), _reach_box(clip[1], 0, nh - 1)
+    first = q[..., 0]
+    value = np.empty(n)
+    for k in range(n):
+        fw = _first_window(setup, lattice.eccentricity, lattice.hook_height, episodes.start[k],
+                           None if coef is None else coef[k, 0])[e0:e1, h0:h1]
+        value[k] = np.max((_doubled(fw[None])[0] if edges else fw) + first[k])
     return UpperResult(value, to_go, step, margin)
 
 
@@ -650,16 +705,20 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
 
 def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int, int],
                    episodes: Episodes, surf: np.ndarray, result: UpperResult,
-                   alive: np.ndarray) -> np.ndarray:
+                   alive: np.ndarray, edges: bool | None = None) -> np.ndarray:
     """The upper search on ``fine`` (``cells`` subdivided by ``factors``,
     :func:`.lattice.subdivide`) over the fine cells inside the ``alive`` cells of
     ``cells`` only (``surf``: node values on ``cells``, interpolated to the fine nodes:
     bilinear inside each cell): the most a path that passes only alive cells can earn
-    (n,), −inf where none can. Each step searches the box around that step's alive cells."""
+    (n,), −inf where none can. Each step searches the box around that step's alive cells;
+    ``edges`` as in :func:`upper`."""
     n, steps = episodes.slope.shape
     me, mh = factors
     nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
     coef = move_coefficients(setup, episodes.slope)
+    edges = (tracks_edges(setup) if edges is None else edges) and coef is not None
+    k2 = 2 if edges else 1
+    slack = lattice_slack(setup)
     dists = (cell_distance(fine.eccentricity), cell_distance(fine.hook_height))
     fine_cells = (len(fine.eccentricity) - 1, len(fine.hook_height) - 1)
     re, rh = fine.cell_reach
@@ -686,31 +745,41 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
             corners, inside = _reachable_corners(s, box_clip, t)
             inside = inside & np.repeat(np.repeat(live[i0:i1, l0:l1], me, axis=0), mh,
                                         axis=1)[None]
-            size = (box[1] - box[0], box[3] - box[2])
+            if edges:
+                corners = [[_doubled(c) for c in channel] for channel in corners]
+                inside = _doubled(inside)
+            size = (k2 * (box[1] - box[0]), k2 * (box[3] - box[2]))
             if q_next is None:
                 cont = np.zeros((1,) + size + (nb,))
             else:
                 # the next step's values on the box widened by one action, then its window
                 r0, r1 = max(0, box[0] - re), min(fine_cells[0], box[1] + re)
                 s0, s1 = max(0, box[2] - rh), min(fine_cells[1], box[3] + rh)
-                region = np.full((1, r1 - r0, s1 - s0, nb), -np.inf)
+                region = np.full((1, k2 * (r1 - r0), k2 * (s1 - s0), nb), -np.inf)
                 a0, a1 = max(r0, box_next[0]), min(r1, box_next[1])
                 b0, b1 = max(s0, box_next[2]), min(s1, box_next[3])
                 if a0 < a1 and b0 < b1:
-                    region[0, a0 - r0:a1 - r0, b0 - s0:b1 - s0] = q_next[
-                        a0 - box_next[0]:a1 - box_next[0], b0 - box_next[2]:b1 - box_next[2]]
-                window = priced_window_max(region, fine.cell_reach,
-                                           None if coef is None else coef[k:k + 1, t + 1],
-                                           dists)
-                cont = window[:, box[0] - r0:box[1] - r0, box[2] - s0:box[3] - s0]
+                    region[0, k2 * (a0 - r0):k2 * (a1 - r0), k2 * (b0 - s0):k2 * (b1 - s0)] = \
+                        q_next[k2 * (a0 - box_next[0]):k2 * (a1 - box_next[0]),
+                               k2 * (b0 - box_next[2]):k2 * (b1 - box_next[2])]
+                if edges:
+                    window = edge_window_max(region, fine.cell_reach, coef[k:k + 1, t + 1],
+                                             (fine.eccentricity[r0:r1 + 1],
+                                              fine.hook_height[s0:s1 + 1]), slack)
+                else:
+                    window = priced_window_max(region, fine.cell_reach,
+                                               None if coef is None else coef[k:k + 1, t + 1],
+                                               dists)
+                cont = window[:, k2 * (box[0] - r0):k2 * (box[1] - r0),
+                              k2 * (box[2] - s0):k2 * (box[3] - s0)]
             gain = _gain_factor(setup, episodes.slip_ratio[k:k + 1, t])[:, None, None]
             q, _ = _cell_step(setup, corners, inside, cont,
                               np.full((1, 1, 1), result.margin[k, t]), gain)
             q_next, box_next = q[0], box
         else:
-            out[k] = np.max(_first_window(setup, e, h, episodes.start[k],
-                                          None if coef is None else coef[k, 0])
-                            + q_next[..., 0])
+            fw = _first_window(setup, e, h, episodes.start[k],
+                               None if coef is None else coef[k, 0])
+            out[k] = np.max((_doubled(fw[None])[0] if edges else fw) + q_next[..., 0])
     return out
 
 

@@ -13,6 +13,16 @@ positions (:func:`priced_window_max`).
 * Between lattice *cells* (the upper side) a move costs at least the price of the shortest
   move between any point of one and any point of the other: 0 along an axis where the
   cells are the same or touch, (|d| − 1) lattice steps where they are d apart.
+* Between cells *and their edges* (the upper side's option on a drive,
+  :func:`edge_window_max`, :func:`.dp.tracks_edges`): the state is a cell and, on each
+  axis, one of its two edge lines, and a move costs the exact price between the edges'
+  coordinates. A cell chain can then no longer drift one cell a step for free. Why it
+  still bounds every path: for a fixed chain of cells, the cheapest path through them is
+  a linear programme (positions in boxes, a price linear in each move's positive and
+  negative parts) whose constraint matrix is a network's, so it has an optimal vertex,
+  where every position is one of the boxes' bounds — on an axis whose cells share one
+  node set, an edge of its own cell. A snap's slack moves the bounds by up to ``slack``
+  off the nodes, so each distance is shortened by twice that.
 """
 
 from __future__ import annotations
@@ -90,6 +100,49 @@ def priced_window_max(q: np.ndarray, reach: tuple[int, int], coefficients: np.nd
     c = coefficients
     m = _axis_pass(q, 2, reach[1], c[:, 2], c[:, 3], distances[1])
     return _axis_pass(m, 1, reach[0], c[:, 0], c[:, 1], distances[0])
+
+
+def _edge_axis_pass(q: np.ndarray, axis: int, reach: int, plus: np.ndarray,
+                    minus: np.ndarray, x: np.ndarray, slack: float) -> np.ndarray:
+    """out[.., c, a, ..] = max over |d| <= reach and b of q[.., c + d, b, ..] − price of the
+    move x[c + d + b] − x[c + a] (shortened by 2 slack) along the cell axis ``axis`` of
+    ``q`` (n, cells_e, 2, cells_H, 2, budget), its edge axis right after it."""
+    cells = q.shape[axis]
+    out = np.full_like(q, -np.inf)
+    pre = (slice(None),) * axis
+    rows = (q.shape[0],) + (1,) * (q.ndim - 1)
+    p, m = plus.reshape(rows), minus.reshape(rows)
+    shape = [1] * q.ndim
+    shape[axis] = -1
+    for d in range(-reach, reach + 1):
+        if abs(d) >= cells:
+            continue
+        dst = np.arange(max(-d, 0), cells - max(d, 0))
+        for a in (0, 1):
+            for b in (0, 1):
+                dist = x[dst + d + b] - x[dst + a]
+                dist = np.sign(dist) * np.maximum(np.abs(dist) - 2.0 * slack, 0.0)
+                up, down = np.maximum(dist, 0.0).reshape(shape), np.maximum(-dist, 0.0).reshape(
+                    shape)
+                part = q[pre + (slice(dst[0] + d, dst[-1] + d + 1), b)] - (p * up + m * down)[
+                    pre + (slice(None), 0)]
+                view = out[pre + (slice(dst[0], dst[-1] + 1), a)]
+                np.maximum(view, part, out=view)
+    return out
+
+
+def edge_window_max(q: np.ndarray, reach: tuple[int, int], coefficients: np.ndarray,
+                    nodes: tuple[np.ndarray, np.ndarray],
+                    slack: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """As :func:`priced_window_max` over cells with an edge per axis: ``q`` (n, 2 cells_e,
+    2 cells_H, budget), cell c's edge a (0: its lower node, 1: its upper) at index 2c + a;
+    ``nodes`` the axes' node coordinates (one more than the cells), ``reach`` in cells."""
+    n, two_e, two_h = q.shape[:3]
+    q6 = q.reshape((n, two_e // 2, 2, two_h // 2, 2) + q.shape[3:])
+    c = coefficients
+    m = _edge_axis_pass(q6, 3, reach[1], c[:, 2], c[:, 3], nodes[1], slack[1])
+    m = _edge_axis_pass(m, 1, reach[0], c[:, 0], c[:, 1], nodes[0], slack[0])
+    return m.reshape(q.shape)
 
 
 def move_price(coefficients: np.ndarray | None, d_eccentricity: Any, d_hook_height: Any

@@ -32,23 +32,39 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+#: Starts of the head tried before the fixture gives up: the port is free when drawn, but
+#: another test's Ray (the other pytest worker's embedded one) may take it before this
+#: one binds it, so a failed start is tried again on a fresh port.
+START_ATTEMPTS = 3
+
+
 @pytest.fixture
 def ray_cluster():
     """``ray start --head`` with one CPU; yields its address; kills its whole session."""
     if not RAY.is_file():
         pytest.skip(f"no ray command beside {sys.executable}")
-    temp = tempfile.mkdtemp(prefix="rc", dir="/tmp")  # Ray's socket paths must stay short
-    port = _free_port()
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    proc = subprocess.Popen(
-        [str(RAY), "start", "--head", f"--port={port}", "--num-cpus=1",
-         "--include-dashboard=false", f"--temp-dir={temp}", "--disable-usage-stats"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-        start_new_session=True)
-    out, _ = proc.communicate(timeout=120)
-    sid = proc.pid
+    outputs = []
+    for _ in range(START_ATTEMPTS):
+        temp = tempfile.mkdtemp(prefix="rc", dir="/tmp")  # Ray's socket paths must stay short
+        port = _free_port()
+        proc = subprocess.Popen(
+            [str(RAY), "start", "--head", f"--port={port}", "--num-cpus=1",
+             "--include-dashboard=false", f"--temp-dir={temp}", "--disable-usage-stats"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+            start_new_session=True)
+        out, _ = proc.communicate(timeout=300)
+        sid = proc.pid
+        if proc.returncode == 0:
+            break
+        outputs.append(out)
+        kill_session(sid, grace_s=0)
+        kill_session(sid)
+        shutil.rmtree(temp, ignore_errors=True)
+    else:
+        pytest.fail(f"ray start --head failed {START_ATTEMPTS} times; the last said:\n"
+                    + outputs[-1])
     try:
-        assert proc.returncode == 0, out
         yield {"address": f"127.0.0.1:{port}", "sid": sid}
     finally:
         kill_session(sid, grace_s=0)

@@ -13,6 +13,8 @@ from types import SimpleNamespace
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import slope_env  # noqa: F401
 from slope_env.hindsight import BoundError, hindsight_bound
@@ -21,6 +23,7 @@ from slope_env.hindsight.dp import Episodes, lower, rules_at, upper
 from slope_env.hindsight.lattice import Lattice
 from slope_env.hindsight.moves import (
     cell_distance,
+    edge_window_max,
     move_price,
     node_distance,
     priced_window_max,
@@ -60,6 +63,34 @@ def test_the_priced_window_max_is_the_brute_force_maximum(kind):
                     dh = np.sign(l2 - l) * max(abs(l2 - l) - 1, 0) * step_h
                 best = np.maximum(best, q[k, i2, l2] - move_price(coef[k], de, dh))
         np.testing.assert_allclose(got[k, i, l], best, rtol=1e-12, atol=1e-12)
+
+
+def test_the_edge_window_max_is_the_brute_force_maximum():
+    """Cells with an edge per axis: from cell c's edge a to cell c + d's edge b (|d| within
+    the reach), the exact price between the edges' nodes, each distance shortened by
+    twice the slack."""
+    rng = np.random.default_rng(5)
+    n, ce, ch, reach, nb = 2, 6, 4, (2, 1), 2
+    e = np.cumsum(rng.uniform(0.5, 1.5, ce + 1))
+    h = np.cumsum(rng.uniform(0.5, 1.5, ch + 1))
+    q = rng.normal(size=(n, 2 * ce, 2 * ch, nb))
+    q[0, 3, 2] = -np.inf
+    coef = rng.uniform(0.0, 2.0, size=(n, 4))
+    slack = (0.05, 0.1)
+    got = edge_window_max(q, reach, coef, (e, h), slack)
+
+    def shortened(d, s):
+        return np.sign(d) * max(abs(d) - 2 * s, 0.0)
+
+    for k, c, a, l, b in itertools.product(range(n), range(ce), (0, 1), range(ch), (0, 1)):
+        best = np.full(nb, -np.inf)
+        for c2 in range(max(0, c - reach[0]), min(ce, c + reach[0] + 1)):
+            for l2 in range(max(0, l - reach[1]), min(ch, l + reach[1] + 1)):
+                for a2, b2 in itertools.product((0, 1), (0, 1)):
+                    price = move_price(coef[k], shortened(e[c2 + a2] - e[c + a], slack[0]),
+                                       shortened(h[l2 + b2] - h[l + b], slack[1]))
+                    best = np.maximum(best, q[k, 2 * c2 + a2, 2 * l2 + b2] - price)
+        np.testing.assert_allclose(got[k, 2 * c + a, 2 * l + b], best, rtol=0, atol=1e-12)
 
 
 # ---- a planted problem, every path enumerated ------------------------------------------
@@ -134,6 +165,62 @@ def test_planted_lower_is_the_best_node_path_and_upper_bounds_every_path(hinge, 
             chain.append(at)
         worst = max(worst, _path_return(setup, lattice, eps, surf, coef, chain))
     assert low.value[0] <= up[0] and worst <= up[0]
+
+
+def _random_paths(setup, eps, n_paths: int, steps: int, rng):
+    """Paths on a grid 5 times finer than the planted lattice, each move within the rates."""
+    fine = np.array(list(itertools.product(np.linspace(0.0, 0.3, 16),
+                                           np.linspace(0.0, 2.0, 11))))
+    for _ in range(n_paths):
+        chain, at = [], eps.start[0]
+        for _t in range(steps):
+            ok = ((np.abs(fine[:, 0] - at[0]) <= setup.eccentricity_rate + 1e-12)
+                  & (np.abs(fine[:, 1] - at[1]) <= setup.hook_height_rate + 1e-12))
+            options = fine[ok]
+            at = options[rng.integers(len(options))]
+            chain.append(at)
+        yield chain
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), hinge=st.sampled_from([0.0, 1.0, 3.0]))
+def test_the_upper_with_edges_bounds_every_path_and_is_no_looser(seed, hinge):
+    """With a mechanism drive the upper search's state holds an edge of its cell per axis
+    (:func:`slope_env.hindsight.dp.tracks_edges`): still above every path (a grid 5 times
+    finer than the lattice, the moves within the rates), never above the search that
+    prices moves between cells only."""
+    setup, lattice, eps, surf, coef = _planted(hinge, True, seed=seed)
+    with_edges = upper(setup, lattice, eps, surf, edges=True).value[0]
+    cells_only = upper(setup, lattice, eps, surf, edges=False).value[0]
+    assert with_edges <= cells_only + 1e-12
+    rng = np.random.default_rng(seed)
+    worst = max(_path_return(setup, lattice, eps, surf, coef, chain)
+                for chain in _random_paths(setup, eps, 300, 3, rng))
+    assert worst <= with_edges
+    assert lower(setup, lattice, eps, surf).value[0] <= with_edges
+
+
+def test_a_cell_chain_no_longer_drifts_for_free():
+    """T_D pays at e node t + 1 at step t only, so the best path climbs one node a step
+    from e = 0 and pays 0.3 c_e+ for it. Priced between cells, the chain of cells 0, 1, 2
+    pays nothing (each move touches the last cell); with edges the cheapest positions in
+    that chain are 0.1, 0.2, 0.2 (cell 0's upper edge, cell 1's, cell 2's lower), 0.1 c_e+
+    (what is left is the cells' own relaxation: a cell is worth its best corner wherever
+    in it the chain's position is)."""
+    setup, lattice, eps, surf, coef = _planted(None, True)
+    coef[:] = [2.0, 1.0, 0.0, 0.0]
+    eps = Episodes(slope=eps.slope, slip_ratio=np.zeros((1, 3)), flats=[None],
+                   start=np.array([[0.0, 1.0]]))
+    surf[..., 0] = 0.0
+    for t in range(3):
+        surf[0, t, t + 1, :, 0] = 10.0  # T_D [N] of 10, weight 10: reward 1 there
+    surf[..., 1] = 3.0  # W_f above the threshold everywhere
+    low = lower(setup, lattice, eps, surf).value[0]
+    with_edges = upper(setup, lattice, eps, surf, edges=True).value[0]
+    cells_only = upper(setup, lattice, eps, surf, edges=False).value[0]
+    assert low == pytest.approx(3.0 - 0.3 * 2.0, abs=1e-9)
+    assert cells_only == pytest.approx(3.0, abs=1e-6)
+    assert with_edges == pytest.approx(3.0 - 0.1 * 2.0, abs=1e-6)
 
 
 def test_the_planted_upper_catches_a_path_above_it():

@@ -44,6 +44,7 @@ CASES = {
     "ends where it cannot run": ("SlopeTractionStable-v0", {}),
     "snap slack": ("SlopeTractionWide-v1", {}),
     "priced moves": ("SlopeTractionStable-v1", {**HINGE, "mechanism_drive": {}}),
+    "priced moves, edges tracked": ("SlopeTractionStable-v1", {**HINGE, "mechanism_drive": {}}),
     "rate not whole steps": ("SlopeTractionStable-v1", {**HINGE, **SLOW}),
 }
 
@@ -60,15 +61,17 @@ def test_pruning_loses_no_path_above_the_threshold(case):
                      (setup.eccentricity_rate, setup.hook_height_rate), lattice_slack(setup))
     eps = episodes_of(setup, trajectories)
     surf = surfaces(setup, cells, eps)
-    coarse = upper(setup, cells, eps, surf)
-    full = upper(setup, fine, eps, surfaces(setup, fine, eps)).value
+    edges = case.endswith("edges tracked")  # the upper search's option (dp.tracks_edges)
+    coarse = upper(setup, cells, eps, surf, edges=edges)
+    full = upper(setup, fine, eps, surfaces(setup, fine, eps), edges=edges).value
     lows = np.array([b.lower for b in bound_trajectories(env, trajectories)])
     env.close()
     assert np.all(full <= coarse.value + 1e-12) and np.all(lows <= full)
     for threshold in (lows, 0.5 * (lows + coarse.value), lows - 0.01):
         alive = alive_cells(setup, cells, eps, coarse, threshold)
         assert alive.mean() < 0.2  # it prunes
-        pruned = upper_on_alive(setup, cells, fine, factors, eps, surf, coarse, alive)
+        pruned = upper_on_alive(setup, cells, fine, factors, eps, surf, coarse, alive,
+                                edges=edges)
         np.testing.assert_allclose(np.maximum(pruned, threshold), np.maximum(full, threshold),
                                    rtol=0.0, atol=1e-12)
 
