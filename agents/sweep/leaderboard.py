@@ -43,7 +43,7 @@ from agents.sweep.ledger import (
     read_sweeps,
     write_json,
 )
-from agents.sweep.matrix import BASELINE_NAMES, EXPERIMENT_CONTROLS, Matrix
+from agents.sweep.matrix import BASELINE_NAMES, CONTROL_TASKS, EXPERIMENT_CONTROLS, Matrix
 from slope_env.atomic import atomic_write_text
 
 
@@ -389,9 +389,8 @@ def gather(matrix: Matrix, out: Path, seed: int = 0, n_resamples: int = 2_000,
                   for t in constrained}
     # an experiment's control is that experiment with its help taken away: an ablation,
     # not a task of its own (the default matrix runs it with one learner)
-    controls = {control for _, control in EXPERIMENT_CONTROLS.values()}
     aggregated_tasks = [t for t in normalised_tasks
-                        if t not in beaten and t not in constrained and t not in controls]
+                        if t not in beaten and t not in constrained and t not in CONTROL_TASKS]
 
     # rliable over the (run × (task, block)) matrix of normalised scores of every row that
     # has all the normalised tasks with the same runs

@@ -60,6 +60,8 @@ def registered_tasks() -> list[str]:
 EXPERIMENT_CONTROLS = {
     "anticipation": ("anticipation, no map (control)", "SlopeTractionAnticipationNoMap-v3"),
 }
+#: The controls' ids: ablations of their experiments, not tasks of their own.
+CONTROL_TASKS = frozenset(control for _, control in EXPERIMENT_CONTROLS.values())
 #: The default matrix's learners on an experiment's control: what the help is worth to a
 #: learner is measured on the main one (the six-seed ablation in docs/experiments.md is
 #: its test); the other learners' trials there took 626 s, 8 % of the 2026-12-22
@@ -194,7 +196,7 @@ class Matrix:
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True,
                        budgets=list(QUICK_BUDGET_STEPS))
-        controls = {c for _, c in EXPERIMENT_CONTROLS.values()} if defaults else set()
+        controls = CONTROL_TASKS if defaults else frozenset()
         only = {t: [a for a in algorithms if a in CONTROL_ALGORITHMS]
                 for t in tasks if t in controls}
         return cls(algorithms, tasks, list(seeds or DEFAULT_SEEDS),

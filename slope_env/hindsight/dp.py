@@ -589,10 +589,33 @@ def tracks_edges(setup: Any) -> bool:
             and lattice_slack(setup) == (0.0, 0.0))
 
 
-def _doubled(x: np.ndarray) -> np.ndarray:
-    """(n, cells_e, cells_H, ...) to (n, 2 cells_e, 2 cells_H, ...): each cell's value at
-    both of its edges on each axis (the edge state's layout, cell c edge a at 2c + a)."""
-    return np.repeat(np.repeat(x, 2, axis=1), 2, axis=2)
+def _doubled(x: np.ndarray, first: int = 1) -> np.ndarray:
+    """(.., cells_e, cells_H, ...) to (.., 2 cells_e, 2 cells_H, ...), the cell axes at
+    ``first`` and after: each cell's value at both of its edges on each axis (the edge
+    state's layout, cell c edge a at 2c + a)."""
+    return np.repeat(np.repeat(x, 2, axis=first), 2, axis=first + 1)
+
+
+def _uses_edges(setup: Any, edges: bool | None, coef: np.ndarray | None) -> bool:
+    """``edges`` (None: :func:`tracks_edges`), where moves are priced at all."""
+    return (tracks_edges(setup) if edges is None else edges) and coef is not None
+
+
+def _on_edges(corners: list, inside: np.ndarray) -> tuple[list, np.ndarray]:
+    """:func:`_reachable_corners`' result laid over the edge state (:func:`_doubled`)."""
+    return [[_doubled(c) for c in channel] for channel in corners], _doubled(inside)
+
+
+def _next_window(q: np.ndarray, lattice: Lattice, box: tuple, coef: np.ndarray | None,
+                 dists: tuple, slack: tuple[float, float], edges: bool) -> np.ndarray:
+    """The best next value net of the move from each state of ``q`` (the cells [e0, e1) x
+    [h0, h1) of ``lattice``, ``box``; with ``edges`` their edges too)."""
+    if not edges:
+        return priced_window_max(q, lattice.cell_reach, coef, dists)
+    (e0, e1), (h0, h1) = box
+    return edge_window_max(q, lattice.cell_reach, coef,
+                           (lattice.eccentricity[e0:e1 + 1], lattice.hook_height[h0:h1 + 1]),
+                           slack)
 
 
 def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
@@ -605,7 +628,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
     nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
     coef = move_coefficients(setup, episodes.slope)
     cell_dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
-    edges = (tracks_edges(setup) if edges is None else edges) and coef is not None
+    edges = _uses_edges(setup, edges, coef)
     k2 = 2 if edges else 1  # states per cell along each axis
     slack = lattice_slack(setup)
     clip = _reach_clips(setup, lattice, episodes.start)
@@ -622,8 +645,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
                               episodes.slope[:, t], episodes.slip_ratio[:, t])
         corners, inside = _reachable_corners(s, _clips_from(clip, (e0, h0)), t)
         if edges:
-            corners = [[_doubled(c) for c in channel] for channel in corners]
-            inside = _doubled(inside)
+            corners, inside = _on_edges(corners, inside)
         mg = _margins(setup, lattice, surf[:, t])
         gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
         if window is None:
@@ -638,13 +660,8 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         else:
             to_go[:, t, e0:e1, h0:h1], step[:, t, e0:e1, h0:h1] = q, here
         margin[:, t] = mg[:, 0, 0]
-        if edges:
-            window = edge_window_max(q, lattice.cell_reach, coef[:, t],
-                                     (lattice.eccentricity[e0:e1 + 1],
-                                      lattice.hook_height[h0:h1 + 1]), slack)
-        else:
-            window = priced_window_max(q, lattice.cell_reach,
-                                       None if coef is None else coef[:, t], cell_dists)
+        window = _next_window(q, lattice, box, None if coef is None else coef[:, t],
+                              cell_dists, slack, edges)
         after = box
     # the first move, from the start into a cell (its price to the cell's nearest point)
     (e0, e1), (h0, h1) = _reach_box(clip[0], 0, ne - 1), _reach_box(clip[1], 0, nh - 1)
@@ -653,7 +670,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
     for k in range(n):
         fw = _first_window(setup, lattice.eccentricity, lattice.hook_height, episodes.start[k],
                            None if coef is None else coef[k, 0])[e0:e1, h0:h1]
-        value[k] = np.max((_doubled(fw[None])[0] if edges else fw) + first[k])
+        value[k] = np.max((_doubled(fw, 0) if edges else fw) + first[k])
     return UpperResult(value, to_go, step, margin)
 
 
@@ -716,7 +733,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
     me, mh = factors
     nb = 1 if budget_of(setup) is None else budget_of(setup) + 1
     coef = move_coefficients(setup, episodes.slope)
-    edges = (tracks_edges(setup) if edges is None else edges) and coef is not None
+    edges = _uses_edges(setup, edges, coef)
     k2 = 2 if edges else 1
     slack = lattice_slack(setup)
     dists = (cell_distance(fine.eccentricity), cell_distance(fine.hook_height))
@@ -746,8 +763,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
             inside = inside & np.repeat(np.repeat(live[i0:i1, l0:l1], me, axis=0), mh,
                                         axis=1)[None]
             if edges:
-                corners = [[_doubled(c) for c in channel] for channel in corners]
-                inside = _doubled(inside)
+                corners, inside = _on_edges(corners, inside)
             size = (k2 * (box[1] - box[0]), k2 * (box[3] - box[2]))
             if q_next is None:
                 cont = np.zeros((1,) + size + (nb,))
@@ -762,14 +778,9 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
                     region[0, k2 * (a0 - r0):k2 * (a1 - r0), k2 * (b0 - s0):k2 * (b1 - s0)] = \
                         q_next[k2 * (a0 - box_next[0]):k2 * (a1 - box_next[0]),
                                k2 * (b0 - box_next[2]):k2 * (b1 - box_next[2])]
-                if edges:
-                    window = edge_window_max(region, fine.cell_reach, coef[k:k + 1, t + 1],
-                                             (fine.eccentricity[r0:r1 + 1],
-                                              fine.hook_height[s0:s1 + 1]), slack)
-                else:
-                    window = priced_window_max(region, fine.cell_reach,
-                                               None if coef is None else coef[k:k + 1, t + 1],
-                                               dists)
+                window = _next_window(region, fine, ((r0, r1), (s0, s1)),
+                                      None if coef is None else coef[k:k + 1, t + 1], dists,
+                                      slack, edges)
                 cont = window[:, k2 * (box[0] - r0):k2 * (box[1] - r0),
                               k2 * (box[2] - s0):k2 * (box[3] - s0)]
             gain = _gain_factor(setup, episodes.slip_ratio[k:k + 1, t])[:, None, None]
@@ -779,7 +790,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
         else:
             fw = _first_window(setup, e, h, episodes.start[k],
                                None if coef is None else coef[k, 0])
-            out[k] = np.max((_doubled(fw[None])[0] if edges else fw) + q_next[..., 0])
+            out[k] = np.max((_doubled(fw, 0) if edges else fw) + q_next[..., 0])
     return out
 
 
