@@ -39,12 +39,18 @@ def driver_alive(driver: dict[str, Any]) -> bool:
     return driver.get("start") is None or _start_time(pid) == driver["start"]
 
 
+#: The driver this process already watches (Ray Tune runs trial after trial in one process).
+_WATCHED: dict[str, Any] | None = None
+
+
 def watch_driver(driver: dict[str, Any] | None, period_s: float = 1.0) -> None:
     """End this trial's process once the sweep's driver is gone (killed: no exit path ran),
     instead of training for nobody until Ray notices. Only on the driver's host (on a
     cluster's other nodes Ray ends the trials itself)."""
-    if not driver or driver.get("host") != socket.gethostname():
+    global _WATCHED
+    if not driver or driver.get("host") != socket.gethostname() or _WATCHED == driver:
         return
+    _WATCHED = dict(driver)  # a reused trial process watches its driver once
 
     def watch() -> None:
         while driver_alive(driver):

@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from agents.environments import register_envs
 from agents.evaluation.plots import (
     plot_aggregates,
     plot_capability_profile,
@@ -43,7 +42,13 @@ from agents.sweep.ledger import (
     read_sweeps,
     write_json,
 )
-from agents.sweep.matrix import BASELINE_NAMES, CONTROL_TASKS, EXPERIMENT_CONTROLS, Matrix
+from agents.sweep.matrix import (
+    BASELINE_NAMES,
+    CONTROL_TASKS,
+    EXPERIMENT_CONTROLS,
+    Matrix,
+    task_cost_limit,
+)
 from slope_env.atomic import atomic_write_text
 
 
@@ -85,19 +90,6 @@ def _blocks(n: int, n_blocks: int) -> list[np.ndarray]:
 
 def _interval(values: list[float], seed: int) -> list[float]:
     return list(bootstrap_ci(np.asarray(values, dtype=np.float64), seed=seed))
-
-
-def task_cost_limit(task: str) -> float | None:
-    """The registered ``cost_limit`` of ``task`` (per episode of its registered length, the
-    suite's episodes), or None: not a constrained task (or not a registered id)."""
-    import gymnasium as gym
-
-    register_envs()
-    try:
-        limit = gym.spec(task).kwargs.get("cost_limit")
-    except gym.error.Error:
-        return None
-    return None if limit is None else float(limit)
 
 
 def _row(name: str, kind: str, runs: list[dict[str, Any]], extras: list[dict[str, Any]],

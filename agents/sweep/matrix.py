@@ -33,9 +33,12 @@ def matrix_algorithms() -> list[str]:
     return [name for name, spec in ALGORITHMS.items() if spec.budget is not None]
 
 
-#: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): four
-#: general-purpose learners on every task, and PPO-Lagrangian on the constrained one.
-DEFAULT_ALGORITHMS = ("ppo", "a2c", "sac", "td3", "ppo_lagrangian")
+#: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): three
+#: general-purpose learners, one on-policy (PPO) and two off-policy (SAC, TD3), and
+#: PPO-Lagrangian on the constrained task. A2C, below PPO beyond both CIs on every task
+#: and experiment of the 2026-12-25 matrix (docs/benchmark.md), runs with ``--algos``:
+#: its 15 trials there took 510 s of trial time, what the hour needed.
+DEFAULT_ALGORITHMS = ("ppo", "sac", "td3", "ppo_lagrangian")
 #: The default matrix's training seeds: the fewest an interval over runs is computed from
 #: (agents.evaluation.statistics.MIN_RUNS_FOR_CI), so that the matrix fits an hour on this
 #: 2-CPU machine (docs/benchmark.md, benchmarks/bench_matrix.py).
@@ -67,6 +70,13 @@ CONTROL_TASKS = frozenset(control for _, control in EXPERIMENT_CONTROLS.values()
 #: its test); the other learners' trials there took 626 s, 8 % of the 2026-12-22
 #: matrix's trial time (docs/benchmark.md). A control named in ``--tasks`` runs every learner.
 CONTROL_ALGORITHMS = ("ppo",)
+#: The default matrix's learners on a constrained task (one with a ``cost_limit``): the
+#: constrained learner and its unconstrained counterpart. A learner that does not see the
+#: cost cannot keep it: on the 2026-12-25 matrix SAC and TD3 (and A2C) broke the limit in
+#: every run there (cost about 185 per episode against 2), rows that are infeasible by
+#: construction and left out of the aggregates; their 9 trials took 646 s of its trial
+#: time (docs/benchmark.md). A constrained task named in ``--tasks`` runs every learner.
+CONSTRAINED_ALGORITHMS = ("ppo_lagrangian", "ppo")
 #: The default matrix's tasks besides the experiments: the default task, and the newest
 #: constrained one (PPO-Lagrangian's). The other registered ids run with ``--tasks``.
 DEFAULT_TASKS = ("SlopeTraction-v0", "SlopeTractionStable-v1")
@@ -88,6 +98,17 @@ def default_tasks() -> list[str]:
     :data:`DEFAULT_TASKS`, then :func:`experiment_tasks` (so a new experiment joins it;
     docs/benchmark.md has the matrix's measured cost)."""
     return [*DEFAULT_TASKS, *(t for t in experiment_tasks() if t not in DEFAULT_TASKS)]
+
+
+def task_cost_limit(task: str) -> float | None:
+    """The registered ``cost_limit`` of ``task`` (per episode of its registered length, the
+    suite's episodes), or None: not a constrained task (or not a registered id)."""
+    register_envs()
+    try:
+        limit = gym.spec(task).kwargs.get("cost_limit")
+    except gym.error.Error:
+        return None
+    return None if limit is None else float(limit)
 
 
 def is_slope_task(env_id: str) -> bool:
@@ -116,7 +137,8 @@ class Matrix:
     #: env-step budgets at which each learner is scored on the suite during training
     budgets: list[int] = field(default_factory=lambda: list(BUDGET_STEPS))
     #: tasks only some of the matrix's algorithms run on: task -> those algorithms (the
-    #: default matrix's controls: :data:`CONTROL_ALGORITHMS`)
+    #: default matrix's controls: :data:`CONTROL_ALGORITHMS`; its constrained task:
+    #: :data:`CONSTRAINED_ALGORITHMS`)
     task_algorithms: dict[str, list[str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -196,9 +218,13 @@ class Matrix:
                        budget, envs, n_episodes=n_episodes or 20, n_blocks=5, eval_freq=10**9,
                        checkpoint_freq=8_192, n_eval_episodes=4, quick=True,
                        budgets=list(QUICK_BUDGET_STEPS))
-        controls = CONTROL_TASKS if defaults else frozenset()
-        only = {t: [a for a in algorithms if a in CONTROL_ALGORITHMS]
-                for t in tasks if t in controls}
+        only: dict[str, list[str]] = {}
+        if defaults:  # the default matrix's controls and constrained tasks: fewer learners
+            for t in tasks:
+                keep = (CONTROL_ALGORITHMS if t in CONTROL_TASKS else CONSTRAINED_ALGORITHMS
+                        if task_cost_limit(t) is not None else None)
+                if keep is not None:
+                    only[t] = [a for a in algorithms if a in keep]
         return cls(algorithms, tasks, list(seeds or DEFAULT_SEEDS),
                    budget, envs, n_episodes=n_episodes or 100, eval_freq=100_000,
                    checkpoint_freq=100_000, task_algorithms=only)

@@ -26,6 +26,10 @@ from agents.sweep.ledger import (
 from agents.sweep.matrix import Matrix, is_slope_task
 from agents.sweep.trials import tune_trainable
 
+#: Whether a trial's process runs the next trial too (Ray Tune's ``reuse_actors``): a new
+#: process pays the imports (torch, SB3, the envs: about 6 CPU s) once per trial.
+REUSE_ACTORS = True
+
 
 def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
               num_cpus: int | None = None, overwrite: bool = False,
@@ -76,6 +80,7 @@ def run_sweep(matrix: Matrix, out: Path, address: str | None = None,
         try:
             tuner = tune.Tuner(
                 tune.with_resources(tune_trainable, {"cpu": 1}),
+                tune_config=tune.TuneConfig(reuse_actors=REUSE_ACTORS),
                 param_space={"trial": tune.grid_search(pending), "matrix": matrix.to_dict(),
                              "out": str(out), "driver": driver_identity()},
                 run_config=tune.RunConfig(

@@ -185,8 +185,9 @@ FINE_UPPER_STEPS_PER_RATE = 16
 #: A round of :func:`tighten` that closes less than this share of the gaps it searched
 #: ends it (the gap is then not the cells' size, as on energy v0's priced moves).
 MIN_CLOSED_SHARE = 0.25
-#: The most episodes one round of :func:`tighten` searches again (so that a gap a finer
-#: search does not close costs one round of this many, not the whole set).
+#: The most episodes the first round of :func:`tighten` searches again (so that a gap a
+#: finer search does not close costs one round of this many, not the whole set); each
+#: next round may take twice the last one's most.
 EPISODES_PER_ROUND = 8
 
 
@@ -364,32 +365,86 @@ def bound_workers(n_episodes: int) -> int:
 
 
 def _bound_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-                per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool
-                ) -> list[EpisodeBound]:
-    """One process's share of :func:`_bound`."""
-    env = make_episode_env(env_id, env_kwargs)
+                per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool,
+                env: Any = None) -> list[EpisodeBound]:
+    """One share of :func:`_bound`'s episodes, on ``env`` (None: a new env, closed after)."""
+    own = env is None
+    if own:
+        env = make_episode_env(env_id, env_kwargs)
     try:
         setup_of(env)
         return bound_trajectories(env, record_trajectories(env, seeds), per_rate,
                                   upper_steps=upper_steps, fine_lower=fine_lower)
     finally:
-        env.close()
+        if own:
+            env.close()
 
 
-def _bound(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-           per_rate: tuple[int, int] | None, workers: int, upper_steps: int,
-           fine_lower: bool = False) -> list[EpisodeBound]:
-    """Each episode's bound, searched on its own, the episodes shared by ``workers``
-    processes (so the result is the same however they are shared)."""
-    if workers > 1 and len(seeds) > 1:
-        parts = [list(p) for p in np.array_split(np.array(seeds), min(workers, len(seeds)))]
-        context = multiprocessing.get_context("spawn")  # no state of this process shared
-        with ProcessPoolExecutor(len(parts), mp_context=context) as pool:
-            done = pool.map(_bound_part, [env_id] * len(parts), parts,
-                            [env_kwargs] * len(parts), [per_rate] * len(parts),
-                            [upper_steps] * len(parts), [fine_lower] * len(parts))
-            return [b for part in done for b in part]
-    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps, fine_lower)
+#: A worker process's env (:func:`_start_worker`): made once, used for every share it takes.
+_WORKER_ENV: Any = None
+
+
+def _start_worker(env_id: str, env_kwargs: dict[str, Any] | None) -> None:
+    global _WORKER_ENV
+    _WORKER_ENV = make_episode_env(env_id, env_kwargs)
+
+
+def _worker_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
+                 per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool
+                 ) -> list[EpisodeBound]:
+    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps, fine_lower,
+                       env=_WORKER_ENV)
+
+
+#: The most episodes one share of a pool's work holds (:func:`shares`): the search is
+#: vectorised over a share's episodes; smaller shares balance the processes' loads.
+SHARE_EPISODES = 4
+
+
+def shares(seeds: Sequence[int], workers: int) -> list[list[int]]:
+    """``seeds`` in consecutive shares for ``workers`` processes to take one at a time: at
+    most :data:`SHARE_EPISODES` each, and at least four shares per process where there are
+    episodes enough (episodes differ in cost: one share left at the end keeps one process
+    busy, so shares are small at the end of a set and of every round)."""
+    seeds = [int(s) for s in seeds]
+    size = max(1, min(SHARE_EPISODES, math.ceil(len(seeds) / (4 * max(1, workers)))))
+    return [seeds[i:i + size] for i in range(0, len(seeds), size)]
+
+
+class _Workers:
+    """The processes one :func:`hindsight_bound` call shares its episodes among: spawned
+    once for the first pass and every round of :func:`tighten` (a process starts in about
+    3 s: the imports and the env's table), each with its own env (:func:`_start_worker`)."""
+
+    def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None, workers: int):
+        self.env_id, self.env_kwargs, self.n = env_id, env_kwargs, int(workers)
+        self.pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> _Workers:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+            self.pool = None
+
+    def bound(self, seeds: list[int], per_rate: tuple[int, int] | None, upper_steps: int,
+              fine_lower: bool = False) -> list[EpisodeBound]:
+        """Each episode's bound, searched on its own (so the result is the same however
+        the episodes are shared), in seed order."""
+        if self.n <= 1 or len(seeds) <= 1:
+            return _bound_part(self.env_id, seeds, self.env_kwargs, per_rate, upper_steps,
+                               fine_lower)
+        if self.pool is None:
+            context = multiprocessing.get_context("spawn")  # no state of this process shared
+            self.pool = ProcessPoolExecutor(self.n, mp_context=context,
+                                            initializer=_start_worker,
+                                            initargs=(self.env_id, self.env_kwargs))
+        parts = shares(seeds, self.n)
+        k = len(parts)
+        done = self.pool.map(_worker_part, [self.env_id] * k, parts, [self.env_kwargs] * k,
+                             [per_rate] * k, [upper_steps] * k, [fine_lower] * k)
+        return [b for part in done for b in part]
 
 
 def summed_gap_share(bounds: Sequence[EpisodeBound]) -> float:
@@ -400,34 +455,38 @@ def summed_gap_share(bounds: Sequence[EpisodeBound]) -> float:
     return gap / lower if lower > 0 else (0.0 if gap <= 0 else math.inf)
 
 
-def tighten(env_id: str, env_kwargs: dict[str, Any] | None, per_rate: tuple[int, int] | None,
-            workers: int, bounds: list[EpisodeBound]) -> list[EpisodeBound]:
+def tighten(workers: _Workers, per_rate: tuple[int, int] | None,
+            bounds: list[EpisodeBound]) -> list[EpisodeBound]:
     """``bounds`` with their widest-gap episodes searched again on both sides, widest
     first: the upper side's second search at :data:`FINE_UPPER_STEPS_PER_RATE`, the lower
     side's nodes no coarser than :data:`FINE_MIN_STEP` and its path refined by
     :data:`.refine.FINE_SCHEDULE`, until the summed gap is within :data:`GAP_TARGET` of
     the summed return or every episode has been searched again. Each round takes the
     widest episodes whose gaps sum to three times the excess (a finer search about halves
-    a gap), at most :data:`EPISODES_PER_ROUND`; which ones depends on the gaps alone, not
+    a gap), at most :data:`EPISODES_PER_ROUND` in the first round and twice the last
+    round's most in each next one (a set whose every episode needs the finer search, as
+    anticipation v3's, takes 4 rounds, not 13); which ones depends on the gaps alone, not
     on ``workers`` (the processes they are shared by). A round that closes less than
     :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An episode keeps the
     lower of its two upper values (each is a bound on its own) and the higher of its two
     replayed lower values, with that replay's actions and cost."""
     bounds = list(bounds)
     left = list(range(len(bounds)))
+    most = EPISODES_PER_ROUND
     while left and summed_gap_share(bounds) > GAP_TARGET:
         excess = (math.fsum(b.gap for b in bounds)
                   - GAP_TARGET * abs(math.fsum(b.lower for b in bounds)))
         left.sort(key=lambda k: -bounds[k].gap)
         take, covered = [], 0.0
         for k in left:
-            if covered >= 3.0 * excess or len(take) == EPISODES_PER_ROUND:
+            if covered >= 3.0 * excess or len(take) == most:
                 break
             take.append(k)
             covered += bounds[k].gap
         left = left[len(take):]
-        finer = _bound(env_id, [bounds[k].seed for k in take], env_kwargs, per_rate,
-                       workers, FINE_UPPER_STEPS_PER_RATE, fine_lower=True)
+        most *= 2
+        finer = workers.bound([bounds[k].seed for k in take], per_rate,
+                              FINE_UPPER_STEPS_PER_RATE, fine_lower=True)
         for k, b in zip(take, finer, strict=True):
             old = bounds[k]
             kept = b if b.lower > old.lower else old
@@ -457,5 +516,6 @@ def hindsight_bound(env_id: str, seeds: Sequence[int], env_kwargs: dict[str, Any
     n = bound_workers(len(seeds)) if workers is None else int(workers)
     if n < 1:
         raise ValueError(f"workers={workers!r}: expected a whole number >= 1 (or None)")
-    bounds = _bound(env_id, seeds, env_kwargs, per_rate, n, UPPER_STEPS_PER_RATE)
-    return tighten(env_id, env_kwargs, per_rate, n, bounds) if tightened else bounds
+    with _Workers(env_id, env_kwargs, n) as workers:
+        bounds = workers.bound(seeds, per_rate, UPPER_STEPS_PER_RATE)
+        return tighten(workers, per_rate, bounds) if tightened else bounds

@@ -21,11 +21,13 @@ from agents.evaluation.suite import suite_seeds
 from agents.sweep.leaderboard import gather
 from agents.sweep.ledger import check_matrix, ledger_path, pending_trials, read_ledger
 from agents.sweep.matrix import (
+    CONSTRAINED_ALGORITHMS,
     CONTROL_ALGORITHMS,
     EXPERIMENT_CONTROLS,
     Matrix,
     default_tasks,
     experiment_tasks,
+    task_cost_limit,
 )
 from agents.sweep.trials import run_trial, train_config
 from slope_env import EXPERIMENTS
@@ -70,9 +72,9 @@ def test_matrix_rejects_bad_input():
         _tiny(tasks=[])
 
 
-def test_the_default_matrix_is_four_learners_on_the_default_tasks_and_every_experiment():
+def test_the_default_matrix_is_three_learners_on_the_default_tasks_and_every_experiment():
     m = Matrix.build()
-    assert m.algorithms == ["ppo", "a2c", "sac", "td3", "ppo_lagrangian"]
+    assert m.algorithms == ["ppo", "sac", "td3", "ppo_lagrangian"]
     assert m.seeds == [0, 1, 2]  # the fewest with an interval over runs
     assert m.tasks == default_tasks() and m.tasks[:2] == [TASK, "SlopeTractionStable-v1"]
     # every experiment, each followed by its control
@@ -83,22 +85,29 @@ def test_the_default_matrix_is_four_learners_on_the_default_tasks_and_every_expe
     assert m.timesteps == {a: ALGORITHMS[a].budget.timesteps for a in m.algorithms}
     trials = m.trials()
     everywhere = [a for a in m.algorithms if ALGORITHMS[a].tasks is None]
-    assert len(everywhere) >= 4
-    # an experiment's control runs the main learner only
+    assert len(everywhere) >= 3
+    # an experiment's control runs the main learner only; the constrained task the
+    # constrained learner and its unconstrained counterpart
     controls = [c for _, c in EXPERIMENT_CONTROLS.values()]
-    assert m.task_algorithms == {c: list(CONTROL_ALGORITHMS) for c in controls}
+    constrained = "SlopeTractionStable-v1"
+    assert task_cost_limit(constrained) == 2.0
+    assert [t for t in m.tasks if task_cost_limit(t) is not None] == [constrained]
+    assert m.task_algorithms == {**{c: list(CONTROL_ALGORITHMS) for c in controls},
+                                 constrained: ["ppo", "ppo_lagrangian"]}
+    assert CONSTRAINED_ALGORITHMS == ("ppo_lagrangian", "ppo")
     for algo in everywhere:
         on = {t["task"] for t in trials if t.get("algo") == algo}
-        assert on == set(m.tasks) - (set() if algo in CONTROL_ALGORITHMS else set(controls))
+        assert on == set(m.tasks) - (set() if algo in CONTROL_ALGORITHMS else set(controls)) - (
+            set() if algo in CONSTRAINED_ALGORITHMS else {constrained})
     # PPO-Lagrangian prices a cost: it runs on the constrained task only
-    assert {t["task"] for t in trials if t.get("algo") == "ppo_lagrangian"} == {
-        "SlopeTractionStable-v1"}
+    assert {t["task"] for t in trials if t.get("algo") == "ppo_lagrangian"} == {constrained}
     assert len(trials) == (len(m.tasks) + len(m.seeds) * (
-        (len(m.tasks) - len(controls)) * len(everywhere) + len(controls) + 1))
+        (len(m.tasks) - len(controls) - 1) * len(everywhere) + len(controls) + 2))
     # the control every learner runs where --tasks names it
     named = Matrix.build(tasks=list(m.tasks))
     assert named.task_algorithms == {}
     assert {t["task"] for t in named.trials() if t.get("algo") == "sac"} == set(m.tasks)
+    assert task_cost_limit("SlopeTraction-v0") is None and task_cost_limit("NoSuch-v0") is None
     with pytest.raises(ValueError, match="task_algorithms"):
         dataclasses.replace(m, task_algorithms={controls[0]: ["recurrent_ppo"]})
     assert len({t["key"] for t in trials}) == len(trials)
@@ -249,6 +258,11 @@ def test_a_killed_sweep_restarts_where_it_stopped(quick_sweep):
     assert sweeps[1]["already_done"] == len(done_before)
     assert sorted(sweeps[1]["ran"]) == sorted(t["key"] for t in matrix.trials()
                                               if t["key"] not in done_before)
+    # a trial's process runs the next trial too (REUSE_ACTORS): no more processes than
+    # trials at once (one per CPU)
+    pids = {ledger_path(out, k).with_suffix(".attempts").read_text().split()[-1]
+            for k in sweeps[1]["ran"]}
+    assert len(pids) <= min(len(sweeps[1]["ran"]), os.cpu_count() or 1), pids
 
 
 def test_the_quick_sweep_writes_the_leaderboard_and_rliable_figures(quick_sweep):

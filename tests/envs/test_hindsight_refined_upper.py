@@ -11,6 +11,8 @@ of 1e-3 of the return.
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -179,3 +181,48 @@ def test_the_tightening_searches_a_slow_actuators_lower_side_on_finer_nodes():
     assert terminated or truncated
     assert total == fine.lower and cost == fine.lower_cost
     env.close()
+
+
+def test_each_round_may_take_twice_the_last_ones_episodes():
+    """``tighten``'s first round takes at most ``EPISODES_PER_ROUND`` episodes, each next
+    one at most twice the last one's most (a set whose every episode needs the finer
+    search takes few rounds), widest first, each episode once; it stops at the target."""
+    from slope_env.hindsight import bound
+
+    rng = np.random.default_rng(3)
+    gaps = rng.uniform(0.5, 1.5, 40)
+    first = [bound.EpisodeBound(seed=k, lower=10.0, upper=10.0 + g, lower_cost=0.0,
+                                search_value=10.0, actions=np.zeros((1, 2)))
+             for k, g in enumerate(gaps)]
+
+    class Halving:  # every episode searched again has its gap halved
+        def __init__(self):
+            self.rounds = []
+
+        def bound(self, seeds, per_rate, upper_steps, fine_lower=False):
+            self.rounds.append(list(seeds))
+            assert upper_steps == bound.FINE_UPPER_STEPS_PER_RATE and fine_lower
+            return [dataclasses.replace(first[s], upper=10.0 + gaps[s] / 2) for s in seeds]
+
+    workers = Halving()
+    out = bound.tighten(workers, None, first)
+    sizes = [len(r) for r in workers.rounds]
+    assert sizes == [bound.EPISODES_PER_ROUND * 2 ** k for k in range(len(sizes) - 1)] + [
+        sizes[-1]] and sizes[-1] <= bound.EPISODES_PER_ROUND * 2 ** (len(sizes) - 1)
+    searched = [s for r in workers.rounds for s in r]
+    assert len(searched) == len(set(searched)) == len(first)  # a target of 1e-3: all of them
+    order = sorted(range(len(first)), key=lambda k: -gaps[k])
+    assert workers.rounds[0] == order[:bound.EPISODES_PER_ROUND]
+    assert [b.upper for b in out] == [10.0 + g / 2 for g in gaps]
+
+
+def test_the_episodes_are_shared_in_small_consecutive_shares():
+    from slope_env.hindsight.bound import SHARE_EPISODES, shares
+
+    for n, workers in ((100, 2), (8, 2), (16, 2), (3, 4), (1, 1), (57, 3)):
+        seeds = list(range(1_000_000, 1_000_000 + n))
+        parts = shares(seeds, workers)
+        assert [s for p in parts for s in p] == seeds
+        assert all(0 < len(p) <= SHARE_EPISODES for p in parts)
+        assert len(parts) >= min(n, 4 * workers) or len(parts[0]) == SHARE_EPISODES
+    assert [len(p) for p in shares(list(range(8)), 2)] == [1] * 8
