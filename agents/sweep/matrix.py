@@ -35,9 +35,10 @@ def matrix_algorithms() -> list[str]:
 
 #: The default matrix's algorithms (``benchmark.py`` with no ``--algos``): three
 #: general-purpose learners, one on-policy (PPO) and two off-policy (SAC, TD3), and
-#: PPO-Lagrangian on the constrained task. A2C, below PPO beyond both CIs on every task
-#: and experiment of the 2026-12-25 matrix (docs/benchmark.md), runs with ``--algos``:
-#: its 15 trials there took 510 s of trial time, what the hour needed.
+#: PPO-Lagrangian on the constrained task. A2C, whose mean gain was below PPO's on every
+#: task and experiment of the first 2026-12-25 matrix (beyond both CIs on the default
+#: task, anticipation and generalisation; docs/benchmark.md), runs with ``--algos``: its
+#: 15 trials there took 510 s of trial time, what the hour needed.
 DEFAULT_ALGORITHMS = ("ppo", "sac", "td3", "ppo_lagrangian")
 #: The default matrix's training seeds: the fewest an interval over runs is computed from
 #: (agents.evaluation.statistics.MIN_RUNS_FOR_CI), so that the matrix fits an hour on this
