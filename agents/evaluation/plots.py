@@ -305,13 +305,28 @@ def _steps_label(steps: int) -> str:
 _PROFILE_MARKERS = {"greedy_oracle": ("D", "black"), "fitted_rule": ("X", "0.45")}
 
 
+def profile_floor(experiments: list[dict[str, Any]]) -> float:
+    """The capability profile's axis bottom: 0.1 below the lowest of 0, every learner's
+    IQM and every baseline's gain and the low ends of their CIs (so that an interval is
+    drawn whole), but never below a gain of −1."""
+    values = [0.0]
+    for e in experiments:
+        for g in e["learners"].values():
+            values += [g["iqm"], *(g["iqm_ci95"] or [])[:1]]
+        for g in e["baselines"].values():
+            if g["gain"] is not None:
+                values += [g["gain"], *(g.get("ci95") or [])[:1]]
+    return max(-1.0, min(values) - 0.1)
+
+
 def plot_capability_profile(profile: dict[str, Any], path: Path) -> Path:
     """The capability profile (bsuite's report, as grouped bars): per experiment of
     ``slope_env.EXPERIMENTS`` (and an experiment's control), one bar per algorithm, its IQM
     gain over the paper's rule over runs × suite blocks with its 95 % stratified-bootstrap
     CI; the greedy oracle and the fitted rule as markers with their CIs over the suite's
-    episodes; the hindsight bound (1) and the paper's rule (0) as lines. The axis stops at
-    a gain of −1: a bar or marker below it is cut there and labelled with its value."""
+    episodes; the hindsight bound (1) and the paper's rule (0) as lines. The axis takes in
+    every interval (:func:`profile_floor`) but stops at a gain of −1: a bar or marker below
+    it is cut there and labelled with its value."""
     import seaborn as sns
 
     experiments = profile["experiments"]
@@ -326,10 +341,7 @@ def plot_capability_profile(profile: dict[str, Any], path: Path) -> Path:
     # at least as wide as the title and the legend need with one experiment
     fig, ax = plt.subplots(figsize=(max(7.5, 2.8 + group_inches * len(experiments)), 4.6),
                            constrained_layout=True)
-    values = [g["iqm"] for e in experiments for g in e["learners"].values()]
-    values += [g["gain"] for e in experiments for g in e["baselines"].values()
-               if g["gain"] is not None]
-    bottom = max(-1.0, min([0.0, *values]) - 0.1)
+    bottom = profile_floor(experiments)
     labelled: set[str] = set()
 
     def label(name: str) -> str | None:

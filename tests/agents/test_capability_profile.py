@@ -154,6 +154,22 @@ def test_the_figure_takes_any_number_of_experiments_and_cuts_what_lies_far_below
     assert path.stat().st_size > 10_000
 
 
+def test_the_figures_axis_takes_in_every_interval_down_to_minus_one():
+    from agents.evaluation.plots import profile_floor
+
+    def experiment(iqm, ci, gain=0.8, gain_ci=(0.7, 0.9)):
+        return {"learners": {"ppo": {"iqm": iqm, "iqm_ci95": ci}},
+                "baselines": {"fitted_rule": {"gain": gain, "ci95": list(gain_ci)}}}
+
+    # the 2026-12-25 matrix's energy bar: IQM -0.647, its CI down to -0.965
+    assert profile_floor([experiment(-0.647, [-0.965, -0.471])]) == -1.0
+    assert profile_floor([experiment(-0.2, [-0.5, -0.1])]) == pytest.approx(-0.6)
+    assert profile_floor([experiment(0.5, None)]) == pytest.approx(-0.1)
+    assert profile_floor([experiment(0.5, [0.4, 0.6], gain=0.1, gain_ci=(-0.3, 0.4))]) == \
+        pytest.approx(-0.4)
+    assert profile_floor([experiment(-3.0, [-3.5, -2.5])]) == -1.0  # cut at -1
+
+
 def test_without_the_experiments_there_is_no_profile(planted, planted_top, tmp_path):
     m = Matrix(algorithms=["ppo"], tasks=["SlopeTraction-v0"], seeds=[0],
                timesteps={"ppo": 10}, n_episodes=N_EPISODES, n_blocks=N_BLOCKS)
