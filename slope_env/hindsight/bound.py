@@ -364,20 +364,12 @@ def bound_workers(n_episodes: int) -> int:
     return max(1, min(cpus, n_episodes // EPISODES_PER_WORKER))
 
 
-def _bound_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-                per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool,
-                env: Any = None) -> list[EpisodeBound]:
-    """One share of :func:`_bound`'s episodes, on ``env`` (None: a new env, closed after)."""
-    own = env is None
-    if own:
-        env = make_episode_env(env_id, env_kwargs)
-    try:
-        setup_of(env)
-        return bound_trajectories(env, record_trajectories(env, seeds), per_rate,
-                                  upper_steps=upper_steps, fine_lower=fine_lower)
-    finally:
-        if own:
-            env.close()
+def _bound_part(env: Any, seeds: list[int], per_rate: tuple[int, int] | None,
+                upper_steps: int, fine_lower: bool) -> list[EpisodeBound]:
+    """One share of :meth:`_Workers.bound`'s episodes, on ``env``."""
+    setup_of(env)
+    return bound_trajectories(env, record_trajectories(env, seeds), per_rate,
+                              upper_steps=upper_steps, fine_lower=fine_lower)
 
 
 #: A worker process's env (:func:`_start_worker`): made once, used for every share it takes.
@@ -389,11 +381,9 @@ def _start_worker(env_id: str, env_kwargs: dict[str, Any] | None) -> None:
     _WORKER_ENV = make_episode_env(env_id, env_kwargs)
 
 
-def _worker_part(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None,
-                 per_rate: tuple[int, int] | None, upper_steps: int, fine_lower: bool
-                 ) -> list[EpisodeBound]:
-    return _bound_part(env_id, seeds, env_kwargs, per_rate, upper_steps, fine_lower,
-                       env=_WORKER_ENV)
+def _worker_part(seeds: list[int], per_rate: tuple[int, int] | None, upper_steps: int,
+                 fine_lower: bool) -> list[EpisodeBound]:
+    return _bound_part(_WORKER_ENV, seeds, per_rate, upper_steps, fine_lower)
 
 
 #: The most episodes one share of a pool's work holds (:func:`shares`): the search is
@@ -412,13 +402,15 @@ def shares(seeds: Sequence[int], workers: int) -> list[list[int]]:
 
 
 class _Workers:
-    """The processes one :func:`hindsight_bound` call shares its episodes among: spawned
-    once for the first pass and every round of :func:`tighten` (a process starts in about
-    3 s: the imports and the env's table), each with its own env (:func:`_start_worker`)."""
+    """Where one :func:`hindsight_bound` call searches its episodes: with one worker this
+    process, on an env made once; with more, that many spawned processes, started once for
+    the first pass and every round of :func:`tighten` (a process starts in about 3 s: the
+    imports and the env's table), each with its own env (:func:`_start_worker`)."""
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None, workers: int):
         self.env_id, self.env_kwargs, self.n = env_id, env_kwargs, int(workers)
         self.pool: ProcessPoolExecutor | None = None
+        self.env: Any = None
 
     def __enter__(self) -> _Workers:
         return self
@@ -427,14 +419,18 @@ class _Workers:
         if self.pool is not None:
             self.pool.shutdown(cancel_futures=True)
             self.pool = None
+        if self.env is not None:
+            self.env.close()
+            self.env = None
 
     def bound(self, seeds: list[int], per_rate: tuple[int, int] | None, upper_steps: int,
               fine_lower: bool = False) -> list[EpisodeBound]:
         """Each episode's bound, searched on its own (so the result is the same however
         the episodes are shared), in seed order."""
         if self.n <= 1 or len(seeds) <= 1:
-            return _bound_part(self.env_id, seeds, self.env_kwargs, per_rate, upper_steps,
-                               fine_lower)
+            if self.env is None:
+                self.env = make_episode_env(self.env_id, self.env_kwargs)
+            return _bound_part(self.env, seeds, per_rate, upper_steps, fine_lower)
         if self.pool is None:
             context = multiprocessing.get_context("spawn")  # no state of this process shared
             self.pool = ProcessPoolExecutor(self.n, mp_context=context,
@@ -442,8 +438,8 @@ class _Workers:
                                             initargs=(self.env_id, self.env_kwargs))
         parts = shares(seeds, self.n)
         k = len(parts)
-        done = self.pool.map(_worker_part, [self.env_id] * k, parts, [self.env_kwargs] * k,
-                             [per_rate] * k, [upper_steps] * k, [fine_lower] * k)
+        done = self.pool.map(_worker_part, parts, [per_rate] * k, [upper_steps] * k,
+                             [fine_lower] * k)
         return [b for part in done for b in part]
 
 
@@ -464,12 +460,12 @@ def tighten(workers: _Workers, per_rate: tuple[int, int] | None,
     the summed return or every episode has been searched again. Each round takes the
     widest episodes whose gaps sum to three times the excess (a finer search about halves
     a gap), at most :data:`EPISODES_PER_ROUND` in the first round and twice the last
-    round's most in each next one (a set whose every episode needs the finer search, as
-    anticipation v3's, takes 4 rounds, not 13); which ones depends on the gaps alone, not
-    on ``workers`` (the processes they are shared by). A round that closes less than
-    :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An episode keeps the
-    lower of its two upper values (each is a bound on its own) and the higher of its two
-    replayed lower values, with that replay's actions and cost."""
+    round's most in each next one (anticipation v3's suite, every episode of which is
+    searched again, takes 4 rounds where rounds of at most 8 took 12); which ones depends
+    on the gaps alone, not on ``workers`` (the processes they are shared by). A round that
+    closes less than :data:`MIN_CLOSED_SHARE` of the gaps it searched is the last. An
+    episode keeps the lower of its two upper values (each is a bound on its own) and the
+    higher of its two replayed lower values, with that replay's actions and cost."""
     bounds = list(bounds)
     left = list(range(len(bounds)))
     most = EPISODES_PER_ROUND
