@@ -102,7 +102,11 @@ def main(argv=None) -> int:
                "gap": float((up - lo).sum()), "relative_gap_total": float(
                    (up - lo).sum() / abs(lo.sum())),
                "relative_gap_max_episode": float(rel.max()),
-               "score_gap_max_episode": float(scale.max())}
+               "score_gap_max_episode": float(scale.max()),
+               # per episode, the widest first: (seed, lower, upper, gap of the score scale)
+               "widest_episodes": [
+                   [int(seeds[k]), float(lo[k]), float(up[k]), float(scale[k])]
+                   for k in np.argsort(-scale)[:10]]}
         rows.append(row)
         print(f"{env_id:28s} bound {wall:6.1f} s wall in {row['workers']} processes, "
               f"{cpu:7.1f} s CPU = {cpu / ref:6.1f} x one held run "

@@ -51,6 +51,7 @@ from .trajectory import (
     record_trajectories,
     refuse_while_a_worker_starts,
 )
+from .vertex import choose_multipliers, hinged, node_upper, vertex_bounds
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
 #: gap under 1e-3 of the return on the registered ids (docs/bound.md); a front-load
@@ -260,9 +261,10 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         if not on_detents and refines(setup):
             moved.append(refined_paths(setup, lattice, eps, surf, around,
                                        FINE_SCHEDULE if fine_lower else SCHEDULE))
-        best = []
+        best, best_paths = [], []
         for k, traj in enumerate(part):
             ret, cost, actions = replay(env, traj.seed, low.path[k])
+            best_path = low.path[k]
             if abs(ret - low.value[k]) > 1e-7 * max(1.0, abs(ret)):
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} differs from "
                                  f"the search's {low.value[k]!r}")
@@ -274,19 +276,29 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                 except BoundError:  # the moved path ended differently: keep the node path
                     continue
                 if ret2 > ret and (budget is None or cost2 <= budget + 1e-9):
-                    ret, cost, actions = ret2, cost2, actions2
+                    ret, cost, actions, best_path = ret2, cost2, actions2, paths[k]
             if budget is not None and cost > budget + 1e-9:
                 raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
                                  f"over the episode limit {budget}")
             best.append((ret, cost, actions))
+            best_paths.append(best_path)
         # on detents the node search is the best over every path: its value, with the
         # rounding margin of each step, is the upper value
         searched = low if best_nodes is None else best_nodes
         value = searched.value + ROUNDING_MARGIN * np.array([t.n_steps for t in part])
         if not exact.all():
-            value = np.where(exact, value, _relaxed_upper(
-                setup, cells, fine, factors, eps, surf if same else _on_subset(
-                    lattice, cells, surf), np.array([b[0] for b in best])))
+            surf_cells = surf if same else _on_subset(lattice, cells, surf)
+            if vertex_bounds(setup, cells, eps):
+                if surf_cells is None:
+                    surf_cells = surfaces(setup, cells, eps)
+                lam = (choose_multipliers(setup, cells, eps, surf_cells, np.stack(best_paths),
+                                          np.array([b[0] for b in best]))
+                       if hinged(setup) else None)
+                value = np.where(exact, value, node_upper(setup, cells, eps, surf_cells, lam))
+            else:
+                value = np.where(exact, value, _relaxed_upper(
+                    setup, cells, fine, factors, eps, surf_cells,
+                    np.array([b[0] for b in best])))
         for k, (traj, (ret, cost, actions)) in enumerate(zip(part, best, strict=True)):
             if ret > value[k]:
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "

@@ -153,7 +153,7 @@ class LowerResult:
     on_edge: np.ndarray | None = None
 
 
-def _judged_running(vals: np.ndarray) -> np.ndarray:
+def judged_running(vals: np.ndarray) -> np.ndarray:
     """A copy of ``vals`` (rows of the rule channels) as the rules would read them were
     the env to judge the vehicle running there: ``feasible`` 1, both wheel loads
     positive (their sizes, at least 1 N)."""
@@ -167,7 +167,7 @@ def _edge_outcomes(setup: Any, vals: np.ndarray, slope, slip, e, h):
     """At points on the feasibility edge (:func:`ambiguous`): the rules' (reward,
     termination) were the env to judge the vehicle running there, and were it to judge it
     stopped."""
-    run, stop = _judged_running(vals), vals.copy()
+    run, stop = judged_running(vals), vals.copy()
     stop[:, 3] = 0.0
     return (rules_at(setup, run, slope, slip, e, h)[:2],
             rules_at(setup, stop, slope, slip, e, h)[:2])
@@ -465,7 +465,7 @@ def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
     if setup.front_load_fraction is not None:
         return s
     n, ne, nh = s.shape[:3]
-    run_nodes = _judged_running(s.reshape(-1, 4))
+    run_nodes = judged_running(s.reshape(-1, 4))
     E, Hh = np.meshgrid(e, h, indexing="ij")
     r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(slope, ne * nh),
                                    np.repeat(slip, ne * nh), np.tile(E.ravel(), n),

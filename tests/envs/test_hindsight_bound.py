@@ -61,18 +61,12 @@ def test_the_replayed_actions_return_exactly_the_lower_value(bounded):
             assert cost <= limit
 
 
-def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_score_scale(bounded, request):
+def test_lower_below_upper_and_the_gap_under_a_thousandth_of_the_score_scale(bounded):
     """The gap against the normalised score's own scale, lower − (the held mechanism's
-    return): a score against this bound is uncertain by less than 1e-3. Not yet where moves
-    cost energy (a ``mechanism_drive``) on a mechanism that can rest anywhere: the upper
-    side lets a cell chain drift one cell a step for free (docs/bound.md, "The mechanism
-    drive"), 6e-2 of the score scale at worst on the suite; strict, so closing the gap
-    makes this test say so. On detents (``mechanism_detents``) the search is exact."""
+    return): a score against this bound is uncertain by less than 1e-3. Where moves cost
+    energy on a mechanism that can rest anywhere (``SlopeTractionEnergy-v0``) the upper
+    value is the vertex bound's (docs/bound.md, "The vertex bound")."""
     env_id, bounds = bounded
-    kwargs = ENV_IDS[env_id]
-    if kwargs.get("mechanism_drive") is not None and kwargs.get("mechanism_detents") is None:
-        request.applymarker(pytest.mark.xfail(
-            strict=True, reason="the upper side prices moves between touching cells at 0"))
     for b in bounds:
         held, _ = _run(env_id, b.seed, _hold)
         assert b.lower <= b.upper
