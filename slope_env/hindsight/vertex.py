@@ -69,9 +69,20 @@ def _uniform(nodes: np.ndarray, rate: float) -> bool:
     return bool(np.all(np.abs(d - step) <= 1e-9 * step)) and abs(w - round(w)) < 1e-9
 
 
+def on_table_lines(table: np.ndarray, nodes: np.ndarray) -> bool:
+    """Whether every table line within the nodes' span is a node (so that each lattice cell
+    lies in one table cell, where the interpolation is bilinear)."""
+    step = float(np.min(np.diff(nodes)))
+    inside = table[(table >= nodes[0] - 1e-9 * step) & (table <= nodes[-1] + 1e-9 * step)]
+    nearest = np.abs(nodes[np.clip(np.searchsorted(nodes, inside), 0, len(nodes) - 1)] - inside)
+    below = np.abs(nodes[np.clip(np.searchsorted(nodes, inside) - 1, 0, len(nodes) - 1)] - inside)
+    return bool(np.all(np.minimum(nearest, below) <= 1e-9 * step))
+
+
 def applies(setup: Any, lattice: Lattice, episodes: Episodes) -> bool:
     """Whether :func:`node_upper` bounds ``episodes`` on ``lattice``: a uniform lattice
-    whose step divides the rate on both axes, every start a node, the mechanism placed
+    whose step divides the rate on both axes and whose lines include the table's, every
+    start a node, the mechanism placed
     exactly where it is sent (no snap slack, no detents), no episode cost limit, and a
     reward that is bilinear in each cell up to the front-load hinge (no front-load rule,
     or the hinge without an indicator penalty)."""
@@ -86,6 +97,9 @@ def applies(setup: Any, lattice: Lattice, episodes: Episodes) -> bool:
         return False
     if not (_uniform(lattice.eccentricity, setup.eccentricity_rate)
             and _uniform(lattice.hook_height, setup.hook_height_rate)):
+        return False
+    if not all(on_table_lines(setup.grid.nodes(2 + j), nodes)
+               for j, nodes in enumerate((lattice.eccentricity, lattice.hook_height))):
         return False
     return bool(np.all(np.isin(episodes.start[:, 0], lattice.eccentricity))
                 and np.all(np.isin(episodes.start[:, 1], lattice.hook_height)))
@@ -343,9 +357,11 @@ class _Band:
         return np.where(d > 0, up[:, None] * d * h, down[:, None] * (-d) * h)
 
     def _plans(self, t: int, shift_e: np.ndarray, shift_h: np.ndarray, forward: bool):
-        """The H pass then the e pass into a band from the next step's (backward: moves
-        into step t, ``shift`` the source band's origin less the target's... as
-        :meth:`_pass` reads them)."""
+        """The H pass then the e pass of one step (the moves into step t, priced at its
+        slope): per axis the flat index of each window's sources and −price (or
+        :data:`_NONE` off the source band). Backward, from step t's band into step t − 1's
+        (``shift`` t's origin less t − 1's); ``forward``, from t − 1's into t's (``shift``
+        t − 1's origin less t's; offsets reversed)."""
         n, (we, wh) = self.n, self.width
         plans = []
         for j, shift in ((1, shift_h), (0, shift_e)):

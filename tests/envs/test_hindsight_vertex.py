@@ -29,6 +29,7 @@ from slope_env.hindsight.vertex import (
     applies,
     choose_multipliers,
     node_upper,
+    on_table_lines,
     vertex_bounds,
 )
 
@@ -195,3 +196,11 @@ def test_an_episode_over_the_gap_is_searched_again_and_never_bounded_higher(monk
     assert calls[-1] == (2, 2 * vertex.ITERATIONS)  # the last search: both, twice as long
     assert np.all(node_upper(setup, cells, eps, surf, again)
                   <= node_upper(setup, cells, eps, surf, first))
+
+
+def test_a_lattice_that_misses_a_table_line_is_not_claimed():
+    table = np.array([0.0, 5.0, 10.0, 15.0])
+    assert on_table_lines(table, np.arange(0.0, 15.01, 2.5))
+    assert on_table_lines(table, np.arange(5.0, 10.01, 0.5))  # a span inside the table
+    assert not on_table_lines(table, np.arange(0.0, 15.01, 1.5))  # 5 and 10 fall between
+    assert not on_table_lines(table, np.arange(0.0, 15.01, 2.5) + 0.25)
