@@ -48,7 +48,7 @@ from .dp import (
     rules_at,
 )
 from .lattice import Lattice
-from .moves import move_coefficients, node_distance, priced_window_max
+from .moves import move_coefficients, move_price, node_distance, priced_window_max
 
 #: The smoothed search's temperatures [reward units], in turn (each from the last's
 #: multipliers), on the band around the lower path and on the band widened to cover the
@@ -218,7 +218,7 @@ def node_upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarra
     ``surf`` the rule channels at the nodes (:func:`.dp.surfaces`), ``lam`` (n, T) the
     multipliers under the front-load hinge (any values in [0, k]). Every step's value
     carries :data:`.dp.ROUNDING_MARGIN`. ``path``: also the search's best node path
-    (n, T, 2) of node indices (−1 after a step where it ends the episode)."""
+    (n, T, 2) of node indices (after a step where it ends the episode, that step's node)."""
     n, steps = episodes.slope.shape
     ne, nh = lattice.shape
     reach = lattice.node_reach
@@ -271,7 +271,7 @@ def _best_path(kept: list, starts: list, lattice: Lattice, coef: np.ndarray | No
                ) -> np.ndarray:
     """The node path the search's values say, from each start (as :func:`.dp.lower`)."""
     n, steps = len(starts), len(kept)
-    out = np.full((n, steps, 2), -1, dtype=np.intp)
+    out = np.empty((n, steps, 2), dtype=np.intp)
     re, rh = lattice.node_reach
     e_nodes, h_nodes = lattice.eccentricity, lattice.hook_height
     for k in range(n):
@@ -281,15 +281,13 @@ def _best_path(kept: list, starts: list, lattice: Lattice, coef: np.ndarray | No
             b0, b1 = max(h0, j - rh), min(h1, j + rh + 1)
             block = q[k, a0 - e0:a1 - e0, b0 - h0:b1 - h0]
             if coef is not None:
-                c = coef[k, t]
-                de = e_nodes[a0:a1, None] - e_nodes[i]
-                dh = h_nodes[None, b0:b1] - h_nodes[j]
-                block = block - (c[0] * np.maximum(de, 0) + c[1] * np.maximum(-de, 0)
-                                 + c[2] * np.maximum(dh, 0) + c[3] * np.maximum(-dh, 0))
+                block = block - move_price(coef[k, t], e_nodes[a0:a1, None] - e_nodes[i],
+                                           h_nodes[None, b0:b1] - h_nodes[j])
             x, y = np.unravel_index(int(np.argmax(block)), block.shape)
             i, j = a0 + x, b0 + y
             out[k, t] = i, j
             if ends is not None and ends[k, i - e0, j - h0]:
+                out[k, t + 1:] = i, j  # after a step that ends the episode: its node held
                 break
     return out
 
@@ -456,9 +454,6 @@ def choose_multipliers(setup: Any, lattice: Lattice, episodes: Episodes, surf: n
     value, rival = node_upper(setup, lattice, episodes, surf, lam, path=True)
     on_band, _ = band.value_and_gradient(lam, TEMPERATURES[-1] * 1e-6)
     wide = value - on_band > RIVAL_MARGIN
-    for t in range(1, steps):
-        gone = rival[:, t, 0] < 0
-        rival[gone, t] = rival[gone, t - 1]
     for idx in (np.flatnonzero(wide), np.flatnonzero(~wide)):
         if idx.size == 0:
             continue
@@ -476,9 +471,6 @@ def choose_multipliers(setup: Any, lattice: Lattice, episodes: Episodes, surf: n
     if idx.size:
         sub = _subset(episodes, idx)
         _, rival = node_upper(setup, lattice, sub, surf[idx], lam[idx], path=True)
-        for t in range(1, steps):
-            gone = rival[:, t, 0] < 0
-            rival[gone, t] = rival[gone, t - 1]
         wider = _Band(setup, lattice, sub, surf[idx], [centre[idx], rival],
                       tuple(2 * b for b in half))
         colder = _minimise(wider, lam[idx], k, WIDER_TEMPERATURES, 2 * ITERATIONS)
