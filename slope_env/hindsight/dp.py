@@ -211,10 +211,8 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
     firsts = [_first_nodes(setup, lattice, episodes.start[k], k) for k in range(n)]
     reach = lattice.node_reach
     first_box = [(min(f[j][0] for f in firsts), max(f[j][1] for f in firsts)) for j in (0, 1)]
-    q_all = np.full((steps, n, ne, nh, nb), -np.inf)
-    spend_all = np.zeros((steps, n, ne, nh), dtype=np.int8)
-    term_all = np.zeros((steps, n, ne, nh), dtype=bool)
-    edge_all = np.zeros((steps, n, ne, nh), dtype=bool)
+    # per step: the box's first node (e, H), and its values, spends, ends and edge nodes
+    kept: list[tuple] = [None] * steps
     coef = move_coefficients(setup, episodes.slope)
     # the cost rule's W_f margin matters only under a cost limit; a hinge on W_f is priced
     # at the node's own W_f (the replay's)
@@ -260,9 +258,8 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
                                               e_all[where], h_all[where]):
                 best = np.maximum(best, np.where(term_x[:, None], ir, r_x[:, None] + fut))
             qf[where] = best
-            edge_all[t, :, e0:e1, h0:h1] = amb.reshape(shape)
-        q_all[t, :, e0:e1, h0:h1], spend_all[t, :, e0:e1, h0:h1] = q, spend
-        term_all[t, :, e0:e1, h0:h1] = term
+        kept[t] = (e0, h0, q, spend, term,
+                   amb.reshape(shape) if edges == "best" and amb.any() else None)
         window, after = priced_window_max(
             q, reach, None if coef is None else coef[:, t],
             (node_distance(lattice.eccentricity[e0:e1]),
@@ -278,7 +275,9 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         total = None
         at = tuple(episodes.start[k])
         for t in range(steps):
-            block = q_all[t, k, e_lo:e_hi, h_lo:h_hi, b]
+            # the nodes within one action of the last lie in this step's box
+            e0, h0, q, spend, term, edge = kept[t]
+            block = q[k, e_lo - e0:e_hi - e0, h_lo - h0:h_hi - h0, b]
             if coef is not None:
                 block = block - move_price(coef[k, t],
                                            lattice.eccentricity[e_lo:e_hi, None] - at[0],
@@ -288,36 +287,51 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
             if total is None:
                 total = float(block[j])
             path[k, t] = at = lattice.eccentricity[i], lattice.hook_height[l]
-            on_edge[k] |= edge_all[t, k, i, l]
-            if on_edge[k] or term_all[t, k, i, l]:
+            on_edge[k] |= edge is not None and bool(edge[k, i - e0, l - h0])
+            if on_edge[k] or term[k, i - e0, l - h0]:
                 break
-            b += int(spend_all[t, k, i, l]) if budget is not None else 0
+            b += int(spend[k, i - e0, l - h0]) if budget is not None else 0
             e_lo, e_hi = max(0, i - re), min(ne, i + re + 1)
             h_lo, h_hi = max(0, l - rh), min(nh, l + rh + 1)
         value[k] = total
     return LowerResult(value, path, on_edge if edges == "best" else None)
 
 
-def _envelope_bound(a: np.ndarray, slack: np.ndarray, lam_lo: float, lam_hi: float
-                    ) -> np.ndarray:
-    """An upper bound on min over λ in [lam_lo, lam_hi] of max_i (a_i + λ slack_i) over each
-    cell's four corners (``a``, ``slack`` of shape (..., 4)): the smallest of the
-    piecewise-linear convex envelope at the finite ends of the range and at every pairwise
-    crossing inside it (its exact minimum; every λ of the range gives a valid bound)."""
-    best = np.full(a.shape[:-1], np.inf)
-    for lam in (lam_lo, lam_hi):
-        if np.isfinite(lam):
-            best = np.minimum(best, (a + lam * slack).max(axis=-1))
-    for i in range(4):
-        for j in range(i + 1, 4):
-            ds = slack[..., i] - slack[..., j]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lam = (a[..., j] - a[..., i]) / ds
-            ok = np.isfinite(lam) & (lam > lam_lo) & (lam < lam_hi)
-            lam = np.where(ok, lam, 0.0)
-            env = (a + lam[..., None] * slack).max(axis=-1)
-            best = np.where(ok, np.minimum(best, env), best)
-    return best
+#: The corner pairs of a cell (e low/H low, e high/H low, e low/H high, e high/H high).
+_PAIRS = (np.array([0, 0, 0, 1, 1, 2]), np.array([1, 2, 3, 2, 3, 3]))
+
+
+def best_multiplier(a: np.ndarray, slack: np.ndarray) -> np.ndarray:
+    """The λ minimising max_i (a_i + λ slack_i) over each cell's four corners (``a``,
+    ``slack`` of shape (m, 4)): that maximum is convex and piecewise linear in λ, and by
+    LP duality its least value is the highest crossing of a line rising (slack >= 0) with
+    one falling (slack < 0), reached at that crossing's λ (of crossings equally high, the
+    largest λ: a flat line's crossings with the falling ones are all as high as the flat
+    line, and only the last of them is on the minimum). −inf where no slack is negative
+    (the maximum rises with λ), +inf where none is >= 0."""
+    i, j = _PAIRS
+    si, sj, ai, aj = slack[:, i], slack[:, j], a[:, i], a[:, j]
+    opposite = (si >= 0.0) != (sj >= 0.0)
+    rising = si >= 0.0  # the crossing's height on the pair's rising line: exact on a flat one
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = (aj - ai) / (si - sj)
+        crossing = np.where(opposite, np.where(rising, ai, aj)
+                            + lam * np.where(rising, si, sj), -np.inf)
+    highest = crossing == crossing.max(axis=1, keepdims=True)
+    lam = np.where(highest & opposite, lam, -np.inf).max(axis=1)
+    return np.where(opposite.any(axis=1), lam,
+                    np.where((slack >= 0.0).all(axis=1), -np.inf, np.inf))
+
+
+def envelope_at(a: np.ndarray, slack: np.ndarray, lam: np.ndarray, lam_lo: float,
+                lam_hi: float) -> np.ndarray:
+    """max_i (a_i + λ slack_i) over each cell's corners at ``lam`` clipped to [lam_lo,
+    lam_hi] (an infinite result to the range's finite end): an upper bound on the reward
+    wherever every λ of the range bounds it (with :func:`best_multiplier`'s λ on the same
+    slack, the least such bound)."""
+    lam = np.clip(lam, lam_lo, lam_hi)
+    lam = np.where(np.isfinite(lam), lam, lam_lo if np.isfinite(lam_lo) else lam_hi)
+    return (a + lam[:, None] * slack).max(axis=-1)
 
 
 def _gain_factor(setup: Any, slip: np.ndarray) -> np.ndarray:
@@ -347,19 +361,22 @@ def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
     straddle = np.nonzero(may_run & (wf_min < thr) & (wf_max + mg >= thr))
     a = np.stack([c[straddle] for c in a_c], axis=-1)
     sl = np.stack([c[straddle] for c in wf_c], axis=-1) - thr
+    # one λ per cell, the least envelope's on s (each bound below holds at every λ of its
+    # range; the W_f margins move its best λ by a negligible amount)
+    lam = best_multiplier(a, sl)
     # admissible points (W_f >= thr up to the env's rounding, so >= thr − mg): λ >= 0
     free = np.maximum.reduce(a_c)
-    free[straddle] = np.minimum(free[straddle], _envelope_bound(a, sl + mg, 0.0, np.inf))
+    free[straddle] = np.minimum(free[straddle], envelope_at(a, sl + mg, lam, 0.0, np.inf))
     r_free = np.where(free_ok, free / w, -np.inf)
     # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
     viol = np.maximum.reduce([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
     viol[straddle] = np.minimum(viol[straddle],
-                                _envelope_bound(a, sl - mg, -np.inf, k) + k * mg)
+                                envelope_at(a, sl - mg, lam, -np.inf, k) + k * mg)
     r_viol = np.where(may_violate, viol / w - float(setup.safety_penalty), -np.inf)
     r_any = np.maximum(r_free, r_viol)
     if k > 0.0:  # any point: 0 <= λ <= k
         every = np.full(free.shape, np.inf)
-        every[straddle] = _envelope_bound(a, sl, 0.0, k)
+        every[straddle] = envelope_at(a, sl, lam, 0.0, k)
         r_any = np.minimum(r_any, every / w)
     return r_free, r_viol, r_any
 
@@ -806,23 +823,30 @@ def refined_paths(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.nda
                   path: np.ndarray, schedule: tuple[tuple[int, int], ...] = SCHEDULE
                   ) -> list[np.ndarray | None]:
     """:func:`.refine.refine_path` of each episode's ``path`` (None: left as it is), its
-    rounds ``schedule``. The
-    cost is counted as by :func:`lower` (a W_f within :data:`CONSTRAINT_MARGIN` of the
-    constraint violates it)."""
+    rounds ``schedule``, at :func:`refinement_rules`."""
     budget = budget_of(setup)
-    shift = -CONSTRAINT_MARGIN if budget is not None else 0.0
-
-    def rules(vals, slope, slip, e, h):
-        r, term, _ = rules_at(setup, vals, slope, slip, e, h)
-        cost = rules_at(setup, vals, slope, slip, e, h, wf_shift=shift)[2] if shift else 0.0
-        return r, term, ~ambiguous(vals), np.broadcast_to(cost, r.shape)
-
+    rules = refinement_rules(setup)
     coef = move_coefficients(setup, episodes.slope)
     return [refine_path(setup, lattice, rules, episodes.slope[k], episodes.slip_ratio[k],
                         surf[k], None if coef is None else coef[k], episodes.start[k], path[k],
                         budget, schedule)
             for k in range(path.shape[0])]
 
+
+
+def refinement_rules(setup: Any):
+    """The rules :func:`.refine.refine_path` reads at points: ``rules(values, slope, slip,
+    e, h)`` -> (reward, terminates, usable (feasibility not on the env's rounding edge),
+    cost counted as by :func:`lower`: a W_f within :data:`CONSTRAINT_MARGIN` of the
+    constraint violates it)."""
+    shift = -CONSTRAINT_MARGIN if budget_of(setup) is not None else 0.0
+
+    def rules(vals, slope, slip, e, h):
+        r, term, _ = rules_at(setup, vals, slope, slip, e, h)
+        cost = rules_at(setup, vals, slope, slip, e, h, wf_shift=shift)[2] if shift else 0.0
+        return r, term, ~ambiguous(vals), np.broadcast_to(cost, r.shape)
+
+    return rules
 
 def lattice_slack(setup: Any) -> tuple[float, float]:
     """How far beyond one rate step the env may place the mechanism (its snap onto a

@@ -94,6 +94,8 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
         shifted[..., :-1] = after[..., 1:]
         return r[t][..., None] + np.where(spend[t][..., None], shifted, after)
 
+    if coef is None:
+        return _free_band_dp(xs, rates, r, spend, nb, with_step, start, path)
     arg_h = np.zeros((steps, ke, kh, nb), dtype=np.intp)
     arg_e = np.zeros((steps, ke, kh, nb), dtype=np.intp)
     value = with_step(steps - 1, np.zeros((ke, kh, nb)))
@@ -125,6 +127,72 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
             oe, oh = int(arg_e[t, oe, oh, b]), int(arg_h[t, oe, oh, b])
     return out
 
+
+def _free_band_dp(xs: list[np.ndarray], rates: tuple[float, float], r: np.ndarray,
+                  spend: np.ndarray, nb: int, with_step, start: np.ndarray, path: np.ndarray
+                  ) -> np.ndarray:
+    """:func:`_band_dp` where moves are free within the rate: the best next value of each
+    point is a maximum over the window of points within one rate on each axis
+    (:func:`reach_windows`, :func:`window_max`), and the path is read forward from the
+    values kept per step (the first best point in row order, as ``np.argmax`` over the
+    pairs finds it)."""
+    steps, ke, kh = r.shape
+    (lo_e, hi_e), (lo_h, hi_h) = (reach_windows(xs[j][:-1], xs[j][1:], rates[j]) for j in (0, 1))
+    value = with_step(steps - 1, np.zeros((ke, kh, nb)))
+    values = np.empty((steps,) + value.shape)
+    values[-1] = value
+    for t in range(steps - 2, -1, -1):
+        m = window_max(value.transpose(1, 0, 2), lo_h[t], hi_h[t])  # (oh, oe', b)
+        value = with_step(t, window_max(m.transpose(1, 0, 2), lo_e[t], hi_e[t]))
+        values[t] = value
+    ok = [np.abs(xs[j][0] - start[j]) <= rates[j] * (1 + 1e-12) for j in (0, 1)]
+    first = np.where(ok[0][:, None] & ok[1][None, :], value[..., 0], -np.inf)
+    oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
+    if not np.isfinite(first[oe, oh]):
+        return path
+    out = path.copy()
+    b = 0
+    for t in range(steps):
+        out[t] = xs[0][t, oe], xs[1][t, oh]
+        b += int(spend[t, oe, oh])
+        if t < steps - 1:
+            e0, h0 = lo_e[t, oe], lo_h[t, oh]
+            block = values[t + 1, e0:hi_e[t, oe] + 1, h0:hi_h[t, oh] + 1, b]
+            j = np.unravel_index(int(np.argmax(block)), block.shape)
+            oe, oh = e0 + int(j[0]), h0 + int(j[1])
+    return out
+
+
+def reach_windows(x: np.ndarray, x_next: np.ndarray, rate: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """For each point of ``x`` (..., k; sorted along the last axis), the first and last
+    index of ``x_next`` (..., k', sorted) within one ``rate`` of it (|x' − x| <= rate
+    (1 + 1e-12), as the band's move price judges it; the floating difference is monotone,
+    so those points are consecutive): (lo, hi) of shape (..., k), hi < lo where there is
+    none."""
+    ok = np.abs(x_next[..., None, :] - x[..., :, None]) <= rate * (1 + 1e-12)
+    lo = np.argmax(ok, axis=-1)
+    hi = ok.shape[-1] - 1 - np.argmax(ok[..., ::-1], axis=-1)
+    return lo, np.where(ok.any(axis=-1), hi, lo - 1)
+
+
+def window_max(v: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The maximum of ``v`` over the index windows [lo_s, hi_s] of its first axis, one
+    per source s with both ends nondecreasing in s (as :func:`reach_windows` gives them;
+    −inf over an empty window): shape (len(lo),) + v.shape[1:]. Where every window holds
+    one index p, each is [lo_s, p] ∪ [p, hi_s], so a running maximum down from p and one
+    up from p give them all in O(size); else the sources are split in two and each half
+    searched so."""
+    p, q = int(lo.max()), int(hi.min())
+    if p <= q:
+        down = np.maximum.accumulate(v[p::-1], axis=0)  # down[d]: max of v[p - d .. p]
+        up = np.maximum.accumulate(v[p:], axis=0)  # up[d]: max of v[p .. p + d]
+        return np.maximum(down[p - lo], up[hi - p])
+    if lo.size == 1:  # an empty window
+        return np.full((1,) + v.shape[1:], -np.inf)
+    half = lo.size // 2
+    return np.concatenate([window_max(v, lo[:half], hi[:half]),
+                           window_max(v, lo[half:], hi[half:])])
 
 def refine_path(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.ndarray,
                 surf: np.ndarray, coef: np.ndarray | None, start: np.ndarray, path: np.ndarray,

@@ -1,0 +1,102 @@
+"""The hindsight search's fast kernels against the brute force they replace.
+
+* :func:`slope_env.hindsight.refine.window_max` (a band's best next value over each point's
+  reach window, by running maxima from a point every window holds) equals the maximum over
+  every pair, and the refinement built on it finds the same path as the pairwise search it
+  replaced (kept for priced moves), on real episodes of a cost-limit task and a hinged one;
+* :func:`slope_env.hindsight.dp.best_multiplier` (the closed-form λ of a cell's Lagrangian
+  envelope, by LP duality) gives the least envelope over every λ of the range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import slope_env  # noqa: F401
+from slope_env.hindsight.bound import episodes_of, lattice_for, setup_of
+from slope_env.hindsight.dp import (
+    best_multiplier,
+    budget_of,
+    envelope_at,
+    lower,
+    refinement_rules,
+    surfaces,
+)
+from slope_env.hindsight.refine import SCHEDULE, reach_windows, refine_path, window_max
+from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
+
+
+@settings(max_examples=1000, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 12), k_next=st.integers(1, 12),
+       rate=st.integers(0, 12))
+def test_the_window_max_is_the_brute_force_maximum(seed, k, k_next, rate):
+    rng = np.random.default_rng(seed)
+    x = np.sort(rng.integers(0, 20, k)).astype(float)
+    x_next = np.sort(rng.integers(0, 20, k_next)).astype(float)
+    v = rng.integers(-3, 3, (k_next, 4, 2)).astype(float)  # ties on purpose
+    v[rng.random(v.shape) < 0.2] = -np.inf
+    lo, hi = reach_windows(x, x_next, float(rate))
+    got = window_max(v, lo, hi)
+    ok = np.abs(x_next[None, :] - x[:, None]) <= rate
+    want = np.where(ok[:, :, None, None], v[None], -np.inf).max(axis=1)
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("env_id", ["SlopeTractionStable-v1", "SlopeTractionEstimation-v0"])
+def test_the_free_refinement_finds_the_pairwise_searchs_path(env_id):
+    env = make_episode_env(env_id)
+    try:
+        setup = setup_of(env)
+        eps = episodes_of(setup, record_trajectories(env, [1_000_003]))
+    finally:
+        env.close()
+    lattice = lattice_for(setup)
+    surf = surfaces(setup, lattice, eps)
+    path = lower(setup, lattice, eps, surf).path[0]
+    args = (setup, lattice, refinement_rules(setup), eps.slope[0], eps.slip_ratio[0], surf[0])
+    steps = eps.slope.shape[1]
+    for subdivisions, band in SCHEDULE[:2]:
+        schedule = ((subdivisions, band),)
+        free = refine_path(*args, None, eps.start[0], path, budget_of(setup), schedule)
+        # zero prices take the pairwise search
+        paired = refine_path(*args, np.zeros((steps, 4)), eps.start[0], path,
+                             budget_of(setup), schedule)
+        assert np.array_equal(free, paired)
+        assert not np.array_equal(free, path)  # the round moved the path
+        path = free
+
+
+@settings(max_examples=1000, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1),
+       limits=st.sampled_from([(0.0, np.inf), (-np.inf, 1.0), (0.0, 1.0), (0.0, 5.0)]))
+def test_the_closed_form_multiplier_gives_the_least_envelope(seed, limits):
+    # the ranges the search bounds over: λ >= 0 (admissible points), λ <= k (violating
+    # ones), 0 <= λ <= k (any point)
+    lo, hi = limits
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(64, 4))
+    slack = rng.normal(size=(64, 4))
+    slack[rng.random(slack.shape) < 0.1] = 0.0
+    lam = best_multiplier(a, slack)
+    got = envelope_at(a, slack, lam, lo, hi)
+    # it is the envelope at a multiplier of the range (so a bound wherever they all are)
+    at = np.clip(lam, lo, hi)
+    at = np.where(np.isfinite(at), at, lo if np.isfinite(lo) else hi)
+    assert np.array_equal(got, (a + at[:, None] * slack).max(axis=1))
+    # and the least over the range: the envelope at its finite ends and at every pairwise
+    # crossing inside it (where the envelope falls without end on an infinite end, as on
+    # a cell with no admissible point, only a bound is asked for)
+    cands = [np.full(64, x) for x in (lo, hi) if np.isfinite(x)]
+    for i in range(4):
+        for j in range(i + 1, 4):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = (a[:, j] - a[:, i]) / (slack[:, i] - slack[:, j])
+            cands.append(np.where(np.isfinite(c) & (c > lo) & (c < hi), c,
+                                  lo if np.isfinite(lo) else hi))
+    least = np.min([(a + c[:, None] * slack).max(axis=1) for c in cands], axis=0)
+    bounded = ~((hi == np.inf) & (slack < 0).all(axis=1)) & ~(
+        (lo == -np.inf) & (slack >= 0).all(axis=1))
+    assert np.allclose(got[bounded], least[bounded], rtol=1e-12, atol=1e-12)
