@@ -118,7 +118,15 @@ def _with_budget(cont: np.ndarray, spend: np.ndarray, shifted: np.ndarray | None
     ``shifted``: :func:`_shifted` of ``cont`` if already made."""
     if not spend.any():
         return cont
-    shifted = _shifted(cont) if shifted is None else shifted
+    if shifted is None:
+        if spend.all():
+            return _shifted(cont)
+        out = cont.copy()
+        where = spend > 0
+        for b in range(cont.shape[-1] - 1):
+            np.copyto(out[..., b], cont[..., b + 1], where=where)
+        out[..., -1][where] = -np.inf
+        return out
     if spend.all():
         return shifted
     return np.where(spend[..., None] > 0, shifted, cont)
@@ -241,9 +249,11 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         spend = (cost.reshape(shape) > 0).astype(np.int8) if budget is not None else \
             np.zeros(shape, dtype=np.int8)
         future = _with_budget(cont, spend) if budget is not None else cont
-        q = np.where(term[..., None], ir, r[..., None] + future)
-        if budget is not None:  # a terminal step spends its cost too
-            q = np.where(term[..., None], _with_budget(np.zeros_like(cont), spend) + ir, q)
+        q = r[..., None] + future
+        if term.any():
+            q = np.where(term[..., None], ir, q)
+            if budget is not None:  # a terminal step spends its cost too: none left beyond
+                q[..., -1] = np.where(term & (spend > 0), -np.inf, q[..., -1])
         # a node on the knife edge of the vehicle's feasibility may round either way in the
         # env: the lower path never goes there (or, "best", counts the better judgement)
         amb = ambiguous(vals)
@@ -366,10 +376,11 @@ def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
     lam = best_multiplier(a, sl)
     # admissible points (W_f >= thr up to the env's rounding, so >= thr − mg): λ >= 0
     free = np.maximum.reduce(a_c)
+    # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
+    viol = (np.maximum.reduce([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
+            if k > 0.0 else free.copy())
     free[straddle] = np.minimum(free[straddle], envelope_at(a, sl + mg, lam, 0.0, np.inf))
     r_free = np.where(free_ok, free / w, -np.inf)
-    # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
-    viol = np.maximum.reduce([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
     viol[straddle] = np.minimum(viol[straddle],
                                 envelope_at(a, sl - mg, lam, -np.inf, k) + k * mg)
     r_viol = np.where(may_violate, viol / w - float(setup.safety_penalty), -np.inf)
@@ -511,7 +522,6 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
     ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
     may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
     may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
-    shifted = _shifted(cont) if budget is not None else None
     if setup.front_load_fraction is None:
         r_run = np.where(may_run, mx(corners[4]) + margin, neg)
         if budget is None:
@@ -519,11 +529,12 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
             free, costly = r_run, np.full(shape, neg)
         else:
             spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
-            q = r_run[..., None] + _with_budget(cont, spend_run, shifted)
+            q = r_run[..., None] + _with_budget(cont, spend_run)
             free, costly = np.where(spend_run > 0, neg, r_run), np.where(spend_run > 0, r_run,
                                                                          neg)
     else:
-        a_c = [gain * td for td in td_c]
+        a_c = td_c if getattr(setup, "mechanism_drive", None) is None else [
+            gain * td for td in td_c]
         r_free, r_viol, r_run = _front_load_values(setup, a_c, wf_c, wf_max, wf_min, may_run)
         r_run = r_run + margin
         if budget is None:
@@ -531,11 +542,15 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
             free, costly = r_run, np.full(shape, neg)
         else:
             free, costly = r_free + margin, r_viol + margin
-            q = np.maximum(free[..., None] + cont, costly[..., None] + shifted)
+            # a cost step reads the next layer (−inf beyond the budget: the last stays)
+            q = free[..., None] + cont
+            np.maximum(q[..., :-1], costly[..., None] + cont[..., 1:], out=q[..., :-1])
     # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
     # episode ends (or, where the task says so, goes on)
+    if not may_stop.any():
+        return q, np.stack([free, costly], axis=-1)
     if not setup.terminate_on_infeasible:
-        after = cont if budget is None else shifted
+        after = cont if budget is None else _shifted(cont)
     else:
         after = np.zeros(cont.shape)
         if budget is not None:
