@@ -352,6 +352,17 @@ def _gain_factor(setup: Any, slip: np.ndarray) -> np.ndarray:
     return 1.0 - slip
 
 
+def corner_max(c: list) -> np.ndarray:
+    """The largest of a cell's four corner values (``c``: four arrays), pairwise (a
+    reduce over the list would stack it first)."""
+    return np.maximum(np.maximum(c[0], c[1]), np.maximum(c[2], c[3]))
+
+
+def corner_min(c: list) -> np.ndarray:
+    """The smallest of a cell's four corner values, as :func:`corner_max`."""
+    return np.minimum(np.minimum(c[0], c[1]), np.minimum(c[2], c[3]))
+
+
 def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
                        wf_min: np.ndarray, may_run: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -375,9 +386,9 @@ def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
     # range; the W_f margins move its best λ by a negligible amount)
     lam = best_multiplier(a, sl)
     # admissible points (W_f >= thr up to the env's rounding, so >= thr − mg): λ >= 0
-    free = np.maximum.reduce(a_c)
+    free = corner_max(a_c)
     # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
-    viol = (np.maximum.reduce([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
+    viol = (corner_max([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
             if k > 0.0 else free.copy())
     free[straddle] = np.minimum(free[straddle], envelope_at(a, sl + mg, lam, 0.0, np.inf))
     r_free = np.where(free_ok, free / w, -np.inf)
@@ -416,8 +427,8 @@ def _reach_box(clip, t: int, n_cells: int) -> tuple[int, int]:
     if clip is None:
         return 0, n_cells
     p, w, size = clip
-    first = int(np.clip(p - (t + 1) * w, 0, size - 1).min())
-    last = int(np.clip(p + (t + 1) * w, 0, size - 1).max())
+    first = min(max(int((p - (t + 1) * w).min()), 0), size - 1)
+    last = min(max(int((p + (t + 1) * w).max()), 0), size - 1)
     return max(0, first - 1), min(n_cells, last + 1)
 
 
@@ -440,8 +451,9 @@ def _edge_pair(x: np.ndarray, axis: int, clip, t: int):
     if clip is None:
         return lo, hi, np.ones((n, size - 1), dtype=bool)
     p, w, _ = clip
-    r_lo = np.clip(p - (t + 1) * w, 0, size - 1)
-    r_hi = np.clip(p + (t + 1) * w, 0, size - 1)
+    # (np.clip's own cost is many times these few elements')
+    r_lo = np.minimum(np.maximum(p - (t + 1) * w, 0), size - 1)
+    r_hi = np.minimum(np.maximum(p + (t + 1) * w, 0), size - 1)
     c = np.arange(size - 1)[None, :]
     ok = (c + 1 >= r_lo[:, None]) & (c <= r_hi[:, None])
     k = np.flatnonzero(r_lo >= 1)
@@ -516,7 +528,7 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
     ir = float(setup.infeasible_reward)
     neg = -np.inf
     td_c, wf_c, wr_c, fe_c = corners[:4]
-    mx, mn = np.maximum.reduce, np.minimum.reduce
+    mx, mn = corner_max, corner_min
     wf_max, wf_min = mx(wf_c), mn(wf_c)
     wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
     ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
