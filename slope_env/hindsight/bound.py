@@ -16,6 +16,7 @@ No controller's return on the episode can exceed ``upper``; ``lower`` is reached
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import multiprocessing
 import os
@@ -52,6 +53,8 @@ from .trajectory import (
     refuse_while_a_worker_starts,
 )
 from .vertex import choose_multipliers, hinged, node_upper, vertex_bounds
+
+log = logging.getLogger("slope_env.hindsight")
 
 #: Lattice steps per actuator rate on the (e, H) axes: the defaults, measured to give a
 #: gap under 1e-3 of the return on the registered ids (docs/bound.md); a front-load
@@ -504,6 +507,9 @@ def tighten(workers: _Workers, per_rate: tuple[int, int] | None,
                                  f"exceeds an upper value {bounds[k].upper!r}: a relaxation "
                                  "is not an upper bound")
         closed = covered - math.fsum(bounds[k].gap for k in take)
+        log.info("tightening: %d episodes searched again closed %.4g of their gaps' %.4g; "
+                 "the set's gap is %.3g of its return", len(take), closed, covered,
+                 summed_gap_share(bounds))
         if closed < MIN_CLOSED_SHARE * covered:
             break  # the gap is not what the finer search refines: going on would not close it
     return bounds
