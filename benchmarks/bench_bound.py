@@ -6,8 +6,9 @@ For each registered id, over the suite's episodes (seeds 1 000 000 + k, as
 * wall seconds to bound them in ``--workers`` processes (default: the CPUs), and the CPU
   seconds of every process (record the trajectories, search, replay) with their ratio to
   the CPU seconds of running the same episodes once with a held mechanism in the env
-  (the reference: the cost of scoring one controller; target: the 100-episode suite's
-  bound in <= 60 s on a 2-core machine of this kind);
+  (the reference: the cost of scoring one controller, the mean of passes repeated to at
+  least ``HOLD_LEAST_S`` seconds; target: the 100-episode suite's bound in <= 60 s on a
+  2-core machine of this kind);
 * the suite totals of ``lower`` (the replayed return) and ``upper``, their gap relative
   to the total, the largest per-episode gap relative to the episode's return, and the
   largest per-episode gap relative to the episode's score scale ``lower - R_held`` (the
@@ -39,22 +40,33 @@ from slope_env.hindsight.bound import bound_workers
 SUITE_SEED_BASE = 1_000_000
 
 
-def _hold(env_id: str, seeds, env_kwargs: dict) -> tuple[float, np.ndarray]:
-    """CPU seconds and per-episode returns of the held (untuned) mechanism."""
-    start = time.process_time()
-    env = gym.make(env_id, **env_kwargs)
-    returns = []
-    for seed in seeds:
-        env.reset(seed=int(seed))
-        done, total = False, 0.0
-        while not done:
-            _, r, terminated, truncated, _ = env.step(np.zeros(2))
-            total += float(r)
-            done = terminated or truncated
-        returns.append(total)
-    env.close()
-    return time.process_time() - start, np.array(returns)
+#: The reference's stepping is repeated until it has taken at least this many CPU seconds
+#: (one pass over 100 episodes takes about 0.3 s, short enough for the machine's noise to
+#: move it by half); its time per pass is the mean.
+HOLD_LEAST_S = 3.0
 
+
+def _hold(env_id: str, seeds, env_kwargs: dict) -> tuple[float, np.ndarray, int]:
+    """CPU seconds of one pass of the held (untuned) mechanism over the episodes (the
+    mean over passes repeated to :data:`HOLD_LEAST_S`; the env made outside the timing),
+    the per-episode returns, and the number of passes."""
+    env = gym.make(env_id, **env_kwargs)
+    spent, passes, returns = 0.0, 0, []
+    while spent < HOLD_LEAST_S:
+        start = time.process_time()
+        returns = []
+        for seed in seeds:
+            env.reset(seed=int(seed))
+            done, total = False, 0.0
+            while not done:
+                _, r, terminated, truncated, _ = env.step(np.zeros(2))
+                total += float(r)
+                done = terminated or truncated
+            returns.append(total)
+        spent += time.process_time() - start
+        passes += 1
+    env.close()
+    return spent / passes, np.array(returns), passes
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -81,7 +93,7 @@ def main(argv=None) -> int:
             hindsight_bound(env_id, seeds[:1], env_kwargs)
         except (ValueError, TypeError) as exc:
             parser.exit(2, f"{env_id} with --env-kwargs {args.env_kwargs}: {exc}\n")
-        ref, untuned = _hold(env_id, seeds, env_kwargs)
+        ref, untuned, passes = _hold(env_id, seeds, env_kwargs)
         start, wall, before = time.process_time(), time.perf_counter(), os.times()
         bounds = hindsight_bound(env_id, seeds, env_kwargs, workers=args.workers)
         after = os.times()  # the workers' CPU: reaped when their pool closed
@@ -97,7 +109,8 @@ def main(argv=None) -> int:
         row = {"id": env_id, "env_kwargs": env_kwargs, "episodes": len(seeds),
                "bound_cpu_s": round(cpu, 2), "bound_wall_s": round(wall, 2),
                "workers": args.workers or bound_workers(len(seeds)),
-               "hold_cpu_s": round(ref, 3), "ratio": round(cpu / ref, 1),
+               "hold_cpu_s": round(ref, 4), "hold_passes": passes,
+               "ratio": round(cpu / ref, 1),
                "lower": float(lo.sum()), "upper": float(up.sum()),
                "gap": float((up - lo).sum()), "relative_gap_total": float(
                    (up - lo).sum() / abs(lo.sum())),
@@ -110,7 +123,8 @@ def main(argv=None) -> int:
         rows.append(row)
         print(f"{env_id:28s} bound {wall:6.1f} s wall in {row['workers']} processes, "
               f"{cpu:7.1f} s CPU = {cpu / ref:6.1f} x one held run "
-              f"({ref:.2f} s) | lower {lo.sum():10.4f} upper {up.sum():10.4f} gap "
+              f"({ref:.3f} s, mean of {passes}) | lower {lo.sum():10.4f} "
+              f"upper {up.sum():10.4f} gap "
               f"{(up - lo).sum():.5f} (total {row['relative_gap_total']:.2e}, worst episode "
               f"{row['relative_gap_max_episode']:.2e}; of the score scale, worst "
               f"{row['score_gap_max_episode']:.2e})", flush=True)
