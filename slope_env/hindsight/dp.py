@@ -112,24 +112,20 @@ def _shifted(cont: np.ndarray) -> np.ndarray:
     return out
 
 
-def _with_budget(cont: np.ndarray, spend: np.ndarray, shifted: np.ndarray | None = None
-                 ) -> np.ndarray:
-    """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0];
-    ``shifted``: :func:`_shifted` of ``cont`` if already made."""
+def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
+    """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0]:
+    ``cont`` itself where nothing is spent, else a copy with each spending point's layers
+    moved down by one."""
     if not spend.any():
         return cont
-    if shifted is None:
-        if spend.all():
-            return _shifted(cont)
-        out = cont.copy()
-        where = spend > 0
-        for b in range(cont.shape[-1] - 1):
-            np.copyto(out[..., b], cont[..., b + 1], where=where)
-        out[..., -1][where] = -np.inf
-        return out
     if spend.all():
-        return shifted
-    return np.where(spend[..., None] > 0, shifted, cont)
+        return _shifted(cont)
+    out = cont.copy()
+    where = spend > 0
+    for b in range(cont.shape[-1] - 1):
+        np.copyto(out[..., b], cont[..., b + 1], where=where)
+    out[..., -1][where] = -np.inf
+    return out
 
 
 #: Within these of the rules' thresholds (``feasible`` 0.5, W_f and W_r 0 N) a value may
@@ -352,14 +348,14 @@ def _gain_factor(setup: Any, slip: np.ndarray) -> np.ndarray:
     return 1.0 - slip
 
 
-def corner_max(c: list) -> np.ndarray:
+def _corner_max(c: list) -> np.ndarray:
     """The largest of a cell's four corner values (``c``: four arrays), pairwise (a
     reduce over the list would stack it first)."""
     return np.maximum(np.maximum(c[0], c[1]), np.maximum(c[2], c[3]))
 
 
-def corner_min(c: list) -> np.ndarray:
-    """The smallest of a cell's four corner values, as :func:`corner_max`."""
+def _corner_min(c: list) -> np.ndarray:
+    """The smallest of a cell's four corner values, as :func:`_corner_max`."""
     return np.minimum(np.minimum(c[0], c[1]), np.minimum(c[2], c[3]))
 
 
@@ -386,9 +382,9 @@ def _front_load_values(setup: Any, a_c: list, wf_c: list, wf_max: np.ndarray,
     # range; the W_f margins move its best λ by a negligible amount)
     lam = best_multiplier(a, sl)
     # admissible points (W_f >= thr up to the env's rounding, so >= thr − mg): λ >= 0
-    free = corner_max(a_c)
+    free = _corner_max(a_c)
     # violating points (W_f < thr + mg): a + k s = a + k (s − mg) + k mg, λ <= k
-    viol = (corner_max([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
+    viol = (_corner_max([ac + k * (wf - thr) for ac, wf in zip(a_c, wf_c, strict=True)])
             if k > 0.0 else free.copy())
     free[straddle] = np.minimum(free[straddle], envelope_at(a, sl + mg, lam, 0.0, np.inf))
     r_free = np.where(free_ok, free / w, -np.inf)
@@ -528,7 +524,7 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
     ir = float(setup.infeasible_reward)
     neg = -np.inf
     td_c, wf_c, wr_c, fe_c = corners[:4]
-    mx, mn = corner_max, corner_min
+    mx, mn = _corner_max, _corner_min
     wf_max, wf_min = mx(wf_c), mn(wf_c)
     wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
     ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE

@@ -95,7 +95,30 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
         return r[t][..., None] + np.where(spend[t][..., None], shifted, after)
 
     if coef is None:
-        return _free_band_dp(xs, rates, r, spend, nb, with_step, start, path)
+        value, step_to = _free_backward(xs, rates, r.shape, nb, with_step)
+    else:
+        value, step_to = _pairwise_backward(xs, price, r.shape, nb, with_step)
+    first = (value[..., 0] - price(0, 0, xs[0][0] - start[0])[:, None]
+             - price(1, 0, xs[1][0] - start[1])[None, :])
+    oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
+    if not np.isfinite(first[oe, oh]):
+        return path
+    out = path.copy()
+    b = 0
+    for t in range(steps):
+        out[t] = xs[0][t, oe], xs[1][t, oh]
+        b += int(spend[t, oe, oh])
+        if t < steps - 1:
+            oe, oh = step_to(t, oe, oh, b)
+    return out
+
+
+def _pairwise_backward(xs: list[np.ndarray], price, shape: tuple[int, int, int], nb: int,
+                       with_step):
+    """:func:`_band_dp`'s backward pass over every pair of points (priced moves): the
+    first step's values (ke, kh, nb) and ``step_to(t, oe, oh, b)``, the best point at
+    t + 1 from (oe, oh) at t with b cost steps spent."""
+    steps, ke, kh = shape
     arg_h = np.zeros((steps, ke, kh, nb), dtype=np.intp)
     arg_e = np.zeros((steps, ke, kh, nb), dtype=np.intp)
     value = with_step(steps - 1, np.zeros((ke, kh, nb)))
@@ -113,30 +136,21 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
         arg_e[t] = ae
         arg_h[t] = ah[ae, np.arange(kh)[None, :, None], layers[None]]
         value = with_step(t, best)
-    first = (value[..., 0] - price(0, 0, xs[0][0] - start[0])[:, None]
-             - price(1, 0, xs[1][0] - start[1])[None, :])
-    oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
-    if not np.isfinite(first[oe, oh]):
-        return path
-    out = path.copy()
-    b = 0
-    for t in range(steps):
-        out[t] = xs[0][t, oe], xs[1][t, oh]
-        b += int(spend[t, oe, oh])
-        if t < steps - 1:
-            oe, oh = int(arg_e[t, oe, oh, b]), int(arg_h[t, oe, oh, b])
-    return out
+
+    def step_to(t: int, oe: int, oh: int, b: int) -> tuple[int, int]:
+        return int(arg_e[t, oe, oh, b]), int(arg_h[t, oe, oh, b])
+
+    return value, step_to
 
 
-def _free_band_dp(xs: list[np.ndarray], rates: tuple[float, float], r: np.ndarray,
-                  spend: np.ndarray, nb: int, with_step, start: np.ndarray, path: np.ndarray
-                  ) -> np.ndarray:
-    """:func:`_band_dp` where moves are free within the rate: the best next value of each
-    point is a maximum over the window of points within one rate on each axis
-    (:func:`reach_windows`, :func:`window_max`), and the path is read forward from the
-    values kept per step (the first best point in row order, as ``np.argmax`` over the
+def _free_backward(xs: list[np.ndarray], rates: tuple[float, float],
+                   shape: tuple[int, int, int], nb: int, with_step):
+    """:func:`_pairwise_backward` where moves are free within the rate: the best next
+    value of each point is a maximum over the window of points within one rate on each
+    axis (:func:`reach_windows`, :func:`window_max`); ``step_to`` reads the best point
+    from the values kept per step (the first in row order, as ``np.argmax`` over the
     pairs finds it)."""
-    steps, ke, kh = r.shape
+    steps, ke, kh = shape
     (lo_e, hi_e), (lo_h, hi_h) = (reach_windows(xs[j][:-1], xs[j][1:], rates[j]) for j in (0, 1))
     value = with_step(steps - 1, np.zeros((ke, kh, nb)))
     values = np.empty((steps,) + value.shape)
@@ -145,22 +159,14 @@ def _free_band_dp(xs: list[np.ndarray], rates: tuple[float, float], r: np.ndarra
         m = window_max(value.transpose(1, 0, 2), lo_h[t], hi_h[t])  # (oh, oe', b)
         value = with_step(t, window_max(m.transpose(1, 0, 2), lo_e[t], hi_e[t]))
         values[t] = value
-    ok = [np.abs(xs[j][0] - start[j]) <= rates[j] * (1 + 1e-12) for j in (0, 1)]
-    first = np.where(ok[0][:, None] & ok[1][None, :], value[..., 0], -np.inf)
-    oe, oh = np.unravel_index(int(np.argmax(first)), first.shape)
-    if not np.isfinite(first[oe, oh]):
-        return path
-    out = path.copy()
-    b = 0
-    for t in range(steps):
-        out[t] = xs[0][t, oe], xs[1][t, oh]
-        b += int(spend[t, oe, oh])
-        if t < steps - 1:
-            e0, h0 = lo_e[t, oe], lo_h[t, oh]
-            block = values[t + 1, e0:hi_e[t, oe] + 1, h0:hi_h[t, oh] + 1, b]
-            j = np.unravel_index(int(np.argmax(block)), block.shape)
-            oe, oh = e0 + int(j[0]), h0 + int(j[1])
-    return out
+
+    def step_to(t: int, oe: int, oh: int, b: int) -> tuple[int, int]:
+        e0, h0 = lo_e[t, oe], lo_h[t, oh]
+        block = values[t + 1, e0:hi_e[t, oe] + 1, h0:hi_h[t, oh] + 1, b]
+        j = np.unravel_index(int(np.argmax(block)), block.shape)
+        return e0 + int(j[0]), h0 + int(j[1])
+
+    return value, step_to
 
 
 def reach_windows(x: np.ndarray, x_next: np.ndarray, rate: float
