@@ -63,6 +63,13 @@ log = logging.getLogger("slope_env.hindsight")
 #: precision: :data:`UPPER_STEPS_PER_RATE`).
 DEFAULT_PER_RATE = (2, 7)
 CONSTRAINED_PER_RATE = (4, 7)
+#: The relaxation's first search (cells) where no ``per_rate`` is given: it only prunes
+#: the second search, which gives the same value on any first lattice wherever that value
+#: is above the replayed return, so its cells are one rate wide in e (half the cells of
+#: :data:`DEFAULT_PER_RATE`'s: the same upper values at about 10 % less CPU on the
+#: constrained and estimation tasks, docs/bound.md). The vertex bound's nodes stay
+#: :data:`DEFAULT_PER_RATE`'s: there the lattice is the bound's precision.
+PRUNING_PER_RATE = (1, 7)
 #: The finest default lattice step on each axis (e [-], H [cm]): with slow actuators a
 #: step of rate / per_rate would make the lattice too dense to search (docs/bound.md).
 MIN_STEP = (1.0 / 600.0, 1.0 / 3.0)
@@ -140,12 +147,15 @@ def replay(env: Any, seed: int, path: np.ndarray) -> tuple[float, float, np.ndar
 
 
 def default_per_rate(setup: Any, cells: bool = False,
-                     min_step: tuple[float, float] = MIN_STEP) -> tuple[int, int]:
+                     min_step: tuple[float, float] = MIN_STEP,
+                     pruning: bool = False) -> tuple[int, int]:
     """The task's lattice steps per rate: :data:`DEFAULT_PER_RATE` (the lower side's
-    under a front-load rule: :data:`CONSTRAINED_PER_RATE`; ``cells``: the upper side's),
-    fewer where that would make the step finer than ``min_step`` (slow actuators; at
-    least one step per rate)."""
-    base = (DEFAULT_PER_RATE if setup.front_load_fraction is None or cells
+    under a front-load rule: :data:`CONSTRAINED_PER_RATE`; ``cells``: the upper side's;
+    ``pruning``: the relaxation's first search, :data:`PRUNING_PER_RATE`), fewer where
+    that would make the step finer than ``min_step`` (slow actuators; at least one step
+    per rate)."""
+    base = (PRUNING_PER_RATE if pruning
+            else DEFAULT_PER_RATE if setup.front_load_fraction is None or cells
             else CONSTRAINED_PER_RATE)
     rates = (setup.eccentricity_rate, setup.hook_height_rate)
     return tuple(max(1, min(k, math.floor(rate / least + 1e-9)))
@@ -153,9 +163,9 @@ def default_per_rate(setup: Any, cells: bool = False,
 
 
 def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool = False,
-                min_step: tuple[float, float] = MIN_STEP) -> Lattice:
+                min_step: tuple[float, float] = MIN_STEP, pruning: bool = False) -> Lattice:
     """The search lattice of ``setup`` (``per_rate`` None: :func:`default_per_rate` with
-    ``min_step``);
+    ``min_step`` and ``pruning``);
     ``cells``: the upper side's (:func:`.lattice.make_lattice`), else the lower side's
     (:func:`.lattice.node_lattice`; on a mechanism with detents
     :func:`.lattice.detent_lattice`, whatever ``per_rate`` None or the detents' own)."""
@@ -169,7 +179,7 @@ def lattice_for(setup: Any, per_rate: tuple[int, int] | None = None, cells: bool
         return detent_lattice(setup.grid, setup.eccentricity_range, setup.hook_height_range,
                               rates, detents)
     if per_rate is None:
-        per_rate = default_per_rate(setup, cells, min_step)
+        per_rate = default_per_rate(setup, cells, min_step, pruning)
     args = (setup.grid, setup.eccentricity_range, setup.hook_height_range,
             (setup.eccentricity_rate, setup.hook_height_rate), per_rate, lattice_slack(setup))
     return make_lattice(*args, cells=True) if cells else node_lattice(*args)
@@ -224,10 +234,13 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     cells = lattice_for(setup, per_rate, cells=True)
     same = (np.array_equal(cells.eccentricity, lattice.eccentricity)
             and np.array_equal(cells.hook_height, lattice.hook_height))
+    # the relaxation's first search, on its own (coarser) cells where no per_rate is given
+    prune = cells if per_rate is not None else lattice_for(setup, None, cells=True,
+                                                            pruning=True)
     budget = budget_of(setup)
-    factors = upper_factors(setup, cells, upper_steps)
+    factors = upper_factors(setup, prune, upper_steps)
     fine = None if factors == (1, 1) else subdivide(
-        setup.grid, cells, factors, (setup.eccentricity_rate, setup.hook_height_rate),
+        setup.grid, prune, factors, (setup.eccentricity_rate, setup.hook_height_rate),
         lattice_slack(setup))
     steps = max((t.n_steps for t in trajectories), default=1)
     n_cells = (cells.eccentricity.size - 1) * (cells.hook_height.size - 1)
@@ -290,8 +303,8 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         searched = low if best_nodes is None else best_nodes
         value = searched.value + ROUNDING_MARGIN * np.array([t.n_steps for t in part])
         if not exact.all():
-            surf_cells = surf if same else _on_subset(lattice, cells, surf)
             if vertex_bounds(setup, cells, eps):
+                surf_cells = surf if same else _on_subset(lattice, cells, surf)
                 if surf_cells is None:
                     surf_cells = surfaces(setup, cells, eps)
                 lam = (choose_multipliers(setup, cells, eps, surf_cells, np.stack(best_paths),
@@ -300,7 +313,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                 value = np.where(exact, value, node_upper(setup, cells, eps, surf_cells, lam))
             else:
                 value = np.where(exact, value, _relaxed_upper(
-                    setup, cells, fine, factors, eps, surf_cells,
+                    setup, prune, fine, factors, eps, _on_subset(lattice, prune, surf),
                     np.array([b[0] for b in best])))
         for k, (traj, (ret, cost, actions)) in enumerate(zip(part, best, strict=True)):
             if ret > value[k]:

@@ -112,6 +112,25 @@ def _shifted(cont: np.ndarray) -> np.ndarray:
     return out
 
 
+def _plus_layers(x: np.ndarray, layers: np.ndarray) -> np.ndarray:
+    """``x[..., None] + layers`` (budget layers on the last axis), a layer at a time: a
+    last axis of a few layers is many times slower to broadcast over than its planes
+    are to add."""
+    out = np.empty(np.broadcast_shapes(x.shape + (1,), layers.shape))
+    for b in range(out.shape[-1]):
+        np.add(x, layers[..., b], out=out[..., b])
+    return out
+
+
+def _layer_max(x: np.ndarray) -> np.ndarray:
+    """``x.max(axis=-1)`` over the budget layers, a layer at a time (as
+    :func:`_plus_layers`)."""
+    out = x[..., 0].copy()
+    for b in range(1, x.shape[-1]):
+        np.maximum(out, x[..., b], out=out)
+    return out
+
+
 def _with_budget(cont: np.ndarray, spend: np.ndarray) -> np.ndarray:
     """cont[..., b + spend] (−inf beyond the budget); ``spend`` 0/1 of shape cont[..., 0]:
     ``cont`` itself where nothing is spent, else a copy with each spending point's layers
@@ -245,7 +264,7 @@ def lower(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         spend = (cost.reshape(shape) > 0).astype(np.int8) if budget is not None else \
             np.zeros(shape, dtype=np.int8)
         future = _with_budget(cont, spend) if budget is not None else cont
-        q = r[..., None] + future
+        q = _plus_layers(r, future)
         if term.any():
             q = np.where(term[..., None], ir, q)
             if budget is not None:  # a terminal step spends its cost too: none left beyond
@@ -510,15 +529,43 @@ def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
                           axis=-1)
 
 
+#: How far above the feasibility tolerances every node value must be for
+#: :func:`runs_everywhere` (covers the rounding of an interpolation between nodes).
+RUN_MARGIN = 1e-9
+
+
+def runs_everywhere(s: np.ndarray) -> bool:
+    """Whether the vehicle runs, beyond the tolerances :func:`_cell_step` judges with, at
+    every node of ``s`` (.., 4 or more channels: T_D, W_f, W_r, feasible) and so at every
+    point of their cells and of any subdivision of them (a point's values are convex
+    combinations of its cell's corners')."""
+    return bool((s[..., 3] > 0.5 + FEASIBLE_TOLERANCE + RUN_MARGIN).all()
+                and (s[..., 1] > LOAD_TOLERANCE + RUN_MARGIN).all()
+                and (s[..., 2] > LOAD_TOLERANCE + RUN_MARGIN).all())
+
+
+def _cost_step(q: np.ndarray, costly: np.ndarray, src: np.ndarray,
+               forward: bool = False) -> None:
+    """In place, a cost step between budget layers (the last axis): backward
+    ``q[..., b] = max(q[..., b], costly + src[..., b + 1])``, ``forward`` ``q[..., b + 1]
+    = max(q[..., b + 1], costly + src[..., b])``, a layer at a time (as
+    :func:`_plus_layers`)."""
+    for b in range(q.shape[-1] - 1):
+        to, of = (b + 1, b) if forward else (b, b + 1)
+        np.maximum(q[..., to], costly + src[..., of], out=q[..., to])
+
+
 def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
-               margin: np.ndarray, gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+               margin: np.ndarray, gain: np.ndarray, runs: bool = False
+               ) -> tuple[np.ndarray, np.ndarray]:
     """One step of the upper search over cells: ``corners`` (per channel, the four corners'
     values, :func:`_reachable_corners`), ``inside`` the cells with a point the mechanism can
     be at, ``cont`` (n, cells..., budget) the most the steps after can earn from each cell
     per cost spent, ``margin`` (n, 1, 1) and ``gain`` (n, 1, 1) the factor of T_D in the
-    reward. Returns the most this step and after can earn (as ``cont``) and the most this
-    step alone can earn where the episode goes on, at no cost and at one cost step (n,
-    cells..., 2)."""
+    reward; ``runs``: the vehicle runs at every point (:func:`runs_everywhere`; the W_r and
+    feasibility channels are then not read and may be None). Returns the most this step
+    and after can earn (as ``cont``) and the most this step alone can earn where the
+    episode goes on, at no cost and at one cost step (n, cells..., 2)."""
     budget = budget_of(setup)
     shape = inside.shape
     ir = float(setup.infeasible_reward)
@@ -526,18 +573,21 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
     td_c, wf_c, wr_c, fe_c = corners[:4]
     mx, mn = _corner_max, _corner_min
     wf_max, wf_min = mx(wf_c), mn(wf_c)
-    wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
-    ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
-    may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
-    may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
+    if runs:  # every point runs: the same masks as below, without reading them
+        may_run, may_stop = inside, None
+    else:
+        wr_max, wr_min, fe_max, fe_min = mx(wr_c), mn(wr_c), mx(fe_c), mn(fe_c)
+        ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
+        may_run = (fe_max > 0.5 - ft) & (wf_max > -lt) & (wr_max > -lt) & inside
+        may_stop = ((fe_min <= 0.5 + ft) | (wf_min <= lt) | (wr_min <= lt)) & inside
     if setup.front_load_fraction is None:
         r_run = np.where(may_run, mx(corners[4]) + margin, neg)
         if budget is None:
-            q = r_run[..., None] + cont
+            q = _plus_layers(r_run, cont)
             free, costly = r_run, np.full(shape, neg)
         else:
             spend_run = (mn(corners[5]).reshape(shape) > 0).astype(np.int8)
-            q = r_run[..., None] + _with_budget(cont, spend_run)
+            q = _plus_layers(r_run, _with_budget(cont, spend_run))
             free, costly = np.where(spend_run > 0, neg, r_run), np.where(spend_run > 0, r_run,
                                                                          neg)
     else:
@@ -546,16 +596,16 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
         r_free, r_viol, r_run = _front_load_values(setup, a_c, wf_c, wf_max, wf_min, may_run)
         r_run = r_run + margin
         if budget is None:
-            q = r_run[..., None] + cont
+            q = _plus_layers(r_run, cont)
             free, costly = r_run, np.full(shape, neg)
         else:
             free, costly = r_free + margin, r_viol + margin
             # a cost step reads the next layer (−inf beyond the budget: the last stays)
-            q = free[..., None] + cont
-            np.maximum(q[..., :-1], costly[..., None] + cont[..., 1:], out=q[..., :-1])
+            q = _plus_layers(free, cont)
+            _cost_step(q, costly, cont)
     # a point where the vehicle cannot run: infeasible_reward at one cost step, then the
     # episode ends (or, where the task says so, goes on)
-    if not may_stop.any():
+    if may_stop is None or not may_stop.any():
         return q, np.stack([free, costly], axis=-1)
     if not setup.terminate_on_infeasible:
         after = cont if budget is None else _shifted(cont)
@@ -564,7 +614,7 @@ def _cell_step(setup: Any, corners: list, inside: np.ndarray, cont: np.ndarray,
         if budget is not None:
             after = _shifted(after)
     stop = np.where(may_stop, ir + ROUNDING_MARGIN, neg)
-    q = np.maximum(q, stop[..., None] + after)
+    np.maximum(q, _plus_layers(stop, after), out=q)
     if not setup.terminate_on_infeasible:
         if budget is None:
             free = np.maximum(free, stop)
@@ -688,12 +738,13 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
             corners, inside = _on_edges(corners, inside)
         mg = _margins(setup, lattice, surf[:, t])
         gain = _gain_factor(setup, episodes.slip_ratio[:, t])[:, None, None]
+        runs = runs_everywhere(s)
         if window is None:
             cont = np.zeros((n, k2 * (e1 - e0), k2 * (h1 - h0), nb))
         else:  # this step's box lies inside the next step's
             a0, b0 = k2 * (e0 - after[0][0]), k2 * (h0 - after[1][0])
             cont = window[:, a0:a0 + k2 * (e1 - e0), b0:b0 + k2 * (h1 - h0)]
-        q, here = _cell_step(setup, corners, inside, cont, mg, gain)
+        q, here = _cell_step(setup, corners, inside, cont, mg, gain, runs)
         if edges:
             to_go[:, t, e0:e1, h0:h1] = q.reshape(n, e1 - e0, 2, h1 - h0, 2, nb).max(axis=(2, 4))
             step[:, t, e0:e1, h0:h1] = here[:, ::2, ::2]
@@ -746,12 +797,12 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
     bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
     for t in range(steps):
         (e0, e1), (h0, h1) = box
-        out[:, t, e0:e1, h0:h1] = (before + result.to_go[:, t, e0:e1, h0:h1]).max(axis=-1) >= bar
+        out[:, t, e0:e1, h0:h1] = _layer_max(before + result.to_go[:, t, e0:e1, h0:h1]) >= bar
         if t + 1 < steps:
             here = result.step[:, t, e0:e1, h0:h1]
-            after = before + here[..., 0, None]
+            after = _plus_layers(here[..., 0], before)
             if nb > 1:  # a cost step moves the budget spent up by one
-                after[..., 1:] = np.maximum(after[..., 1:], before[..., :-1] + here[..., 1, None])
+                _cost_step(after, here[..., 1], before, forward=True)
             (f0, f1), (g0, g1) = box = [_reach_box(clip[j], t + 1, n_cells[j]) for j in (0, 1)]
             region = np.full((n, f1 - f0, g1 - g0, nb), -np.inf)
             region[:, e0 - f0:e1 - f0, h0 - g0:h1 - g0] = after
@@ -790,8 +841,13 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
                 break
             i0, i1, l0, l1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
             box = (i0 * me, i1 * me, l0 * mh, l1 * mh)  # fine cells [a0, a1) x [b0, b1)
-            s = subdivide_values(subdivide_values(surf[k:k + 1, t, i0:i1 + 1, l0:l1 + 1], me,
-                                                  1), mh, 2)
+            s = surf[k:k + 1, t, i0:i1 + 1, l0:l1 + 1]
+            # where the vehicle runs at every node of the box (so at every fine point), a
+            # front-load task's search reads T_D and W_f only
+            runs = runs_everywhere(s)
+            if runs and setup.front_load_fraction is not None:
+                s = s[..., :2]
+            s = subdivide_values(subdivide_values(s, me, 1), mh, 2)
             e = fine.eccentricity[box[0]:box[1] + 1]
             h = fine.hook_height[box[2]:box[3] + 1]
             s = _with_run_rewards(setup, s, e, h, episodes.slope[k:k + 1, t],
@@ -804,6 +860,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
                                         axis=1)[None]
             if edges:
                 corners, inside = _on_edges(corners, inside)
+            corners = corners + [None] * (4 - len(corners))  # the channels not read
             size = (k2 * (box[1] - box[0]), k2 * (box[3] - box[2]))
             if q_next is None:
                 cont = np.zeros((1,) + size + (nb,))
@@ -825,7 +882,7 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
                               k2 * (box[2] - s0):k2 * (box[3] - s0)]
             gain = _gain_factor(setup, episodes.slip_ratio[k:k + 1, t])[:, None, None]
             q, _ = _cell_step(setup, corners, inside, cont,
-                              np.full((1, 1, 1), result.margin[k, t]), gain)
+                              np.full((1, 1, 1), result.margin[k, t]), gain, runs)
             q_next, box_next = q[0], box
         else:
             fw = _first_window(setup, e, h, episodes.start[k],
