@@ -89,14 +89,38 @@ def _axis_pass(q: np.ndarray, axis: int, reach: int, plus: np.ndarray, minus: np
     return out
 
 
+#: Up to this reach along the e axis (axis 1: its slices are whole contiguous planes), the
+#: window maximum is taken by 2 r shifted maxima in place; beyond it, and along H beyond
+#: :data:`SHIFT_REACH_H` (strided rows), by scipy's filter, whose cost does not grow with
+#: r. Measured on the searches' arrays (about 10^4–10^5 values): at r = 1 in e the shifts
+#: take a seventh of the filter's time, at r = 8 less than half.
+SHIFT_REACH_E = 10
+SHIFT_REACH_H = 2
+
+
+def axis_window_max(q: np.ndarray, reach: int, axis: int) -> np.ndarray:
+    """out[.., i, ..] = max over |d| <= reach of q[.., i + d, ..] along ``axis``, the
+    positions beyond the ends left out (scipy's ``maximum_filter1d`` with a −inf border,
+    the same values)."""
+    if reach > (SHIFT_REACH_E if axis == 1 else SHIFT_REACH_H):
+        return maximum_filter1d(q, 2 * reach + 1, axis=axis, mode="constant", cval=-np.inf)
+    out = q.copy()
+    size = q.shape[axis]
+    before = (slice(None),) * axis
+    for d in range(1, min(reach, size - 1) + 1):
+        up, down = before + (slice(d, None),), before + (slice(None, size - d),)
+        np.maximum(out[down], q[up], out=out[down])
+        np.maximum(out[up], q[down], out=out[up])
+    return out
+
+
 def priced_window_max(q: np.ndarray, reach: tuple[int, int], coefficients: np.ndarray | None,
                       distances: tuple[Distance, Distance]) -> np.ndarray:
     """The best of ``q`` (axes 1, 2: e, H; axis 0 the episodes) over each position's
     (2 r_e + 1) x (2 r_H + 1) window, net of the move's price (−inf outside);
     ``coefficients``: (n, 4) as :func:`move_coefficients`, None for free moves."""
     if coefficients is None:
-        m = maximum_filter1d(q, 2 * reach[0] + 1, axis=1, mode="constant", cval=-np.inf)
-        return maximum_filter1d(m, 2 * reach[1] + 1, axis=2, mode="constant", cval=-np.inf)
+        return axis_window_max(axis_window_max(q, reach[0], 1), reach[1], 2)
     c = coefficients
     m = _axis_pass(q, 2, reach[1], c[:, 2], c[:, 3], distances[1])
     return _axis_pass(m, 1, reach[0], c[:, 0], c[:, 1], distances[0])

@@ -5,7 +5,13 @@
   every pair, and the refinement built on it finds the same path as the pairwise search it
   replaced (kept for priced moves), on real episodes of a cost-limit task and a hinged one;
 * :func:`slope_env.hindsight.dp.best_multiplier` (the closed-form λ of a cell's Lagrangian
-  envelope, by LP duality) gives the least envelope over every λ of the range.
+  envelope, by LP duality) gives the least envelope over every λ of the range;
+* :func:`slope_env.hindsight.moves.axis_window_max` (shifted maxima for short reaches)
+  equals scipy's filter it replaces there;
+* the relaxation's first search on its pruning lattice (cells one rate wide in e) gives
+  the upper values of a first search on the lower side's lattice, and the same lower
+  values and actions (its second search covers the same fine cells; the kernels that skip
+  the feasibility channels and work a budget layer at a time run on both).
 """
 
 from __future__ import annotations
@@ -14,9 +20,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.ndimage import maximum_filter1d
 
 import slope_env  # noqa: F401
-from slope_env.hindsight.bound import episodes_of, lattice_for, setup_of
+from slope_env.hindsight.bound import (
+    PRUNING_PER_RATE,
+    bound_trajectories,
+    default_per_rate,
+    episodes_of,
+    lattice_for,
+    setup_of,
+)
 from slope_env.hindsight.dp import (
     best_multiplier,
     budget_of,
@@ -25,6 +39,7 @@ from slope_env.hindsight.dp import (
     refinement_rules,
     surfaces,
 )
+from slope_env.hindsight.moves import axis_window_max
 from slope_env.hindsight.refine import SCHEDULE, reach_windows, refine_path, window_max
 from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
 
@@ -100,3 +115,35 @@ def test_the_closed_form_multiplier_gives_the_least_envelope(seed, limits):
     bounded = ~((hi == np.inf) & (slack < 0).all(axis=1)) & ~(
         (lo == -np.inf) & (slack >= 0).all(axis=1))
     assert np.allclose(got[bounded], least[bounded], rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), reach=st.integers(0, 14), axis=st.sampled_from([1, 2]),
+       shape=st.tuples(st.integers(1, 3), st.integers(1, 14), st.integers(1, 14),
+                       st.integers(1, 3)))
+def test_the_axis_window_max_is_scipys_filter(seed, reach, axis, shape):
+    rng = np.random.default_rng(seed)
+    q = rng.integers(-3, 3, shape).astype(float)  # ties on purpose
+    q[rng.random(shape) < 0.3] = -np.inf
+    want = maximum_filter1d(q, 2 * reach + 1, axis=axis, mode="constant", cval=-np.inf)
+    assert np.array_equal(axis_window_max(q, reach, axis), want)
+
+
+def test_the_pruning_lattice_gives_the_same_bound():
+    env = make_episode_env("SlopeTractionStable-v1")
+    try:
+        setup = setup_of(env)
+        trajectories = record_trajectories(env, [1_000_000, 1_000_003])
+        lower_rate = default_per_rate(setup)
+        assert default_per_rate(setup, cells=True, pruning=True) == PRUNING_PER_RATE
+        assert PRUNING_PER_RATE != lower_rate
+        pruned = bound_trajectories(env, trajectories)  # first search on PRUNING_PER_RATE
+        full = bound_trajectories(env, trajectories, per_rate=lower_rate)  # on the nodes'
+    finally:
+        env.close()
+    for a, b in zip(pruned, full, strict=True):
+        assert a.lower == b.lower and np.array_equal(a.actions, b.actions)
+        # the same fine cells: equal but for the rounding of interpolating node values
+        # from two different first lattices
+        assert abs(a.upper - b.upper) <= 1e-12 * max(1.0, abs(a.upper))
+        assert a.lower <= a.upper
