@@ -254,7 +254,10 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     for start in range(0, len(trajectories), chunk):
         part = trajectories[start:start + chunk]
         eps = episodes_of(setup, part)
-        surf = surfaces(setup, lattice, eps)
+        # node values beyond the mechanism's reach are needed by the vertex bound's bands
+        # only (and on detents, whose lattice is small, nothing is saved)
+        use_vertex = vertex_bounds(setup, cells, eps)
+        surf = surfaces(setup, lattice, eps, reachable=not (use_vertex or on_detents))
         exact = np.zeros(len(part), dtype=bool)
         best_nodes = None  # the node search counting the better edge judgement (detents)
         if on_detents and budget is None:
@@ -303,7 +306,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         searched = low if best_nodes is None else best_nodes
         value = searched.value + ROUNDING_MARGIN * np.array([t.n_steps for t in part])
         if not exact.all():
-            if vertex_bounds(setup, cells, eps):
+            if use_vertex:
                 surf_cells = surf if same else _on_subset(lattice, cells, surf)
                 if surf_cells is None:
                     surf_cells = surfaces(setup, cells, eps)

@@ -93,14 +93,49 @@ def rules_at(setup: Any, values: np.ndarray, slope: np.ndarray, slip: np.ndarray
             np.broadcast_to(np.asarray(info["cost"], dtype=np.float64), (n,)))
 
 
-def surfaces(setup: Any, lattice: Lattice, episodes: Episodes) -> np.ndarray:
-    """The rule channels at every node of every step: ``(n, T, n_e, n_H, 4)``."""
+def surfaces(setup: Any, lattice: Lattice, episodes: Episodes, reachable: bool = False
+             ) -> np.ndarray:
+    """The rule channels at every node of every step: ``(n, T, n_e, n_H, 4)``;
+    ``reachable``: only at the nodes of :func:`reach_nodes`' boxes (the searches read no
+    others; the rest are NaN, so that a read beyond them cannot pass unseen: the upper
+    search refuses one), where the env places the mechanism exactly (no snap slack)."""
     n, steps = episodes.slope.shape
-    out = np.empty((n, steps) + lattice.shape + (4,))
+    boxes = None
+    if reachable and lattice_slack(setup) == (0.0, 0.0):
+        boxes = reach_nodes(setup, lattice, episodes)
+        out = np.full((n, steps) + lattice.shape + (4,), np.nan)
+    else:
+        out = np.empty((n, steps) + lattice.shape + (4,))
     for k in range(n):
         reduced = reduce_table(setup.grid, episodes.flats[k], episodes.slope[k],
                                episodes.slip_ratio[k], rule_channels())
-        node_values(lattice, reduced, out=out[k])
+        node_values(lattice, reduced, out=out[k], boxes=boxes)
+    return out
+
+
+#: :func:`reach_nodes` widens each step's reach by this many rates and nodes on each side
+#: (the upper search reads a cell beyond the reachable box, and a cell is at most a rate
+#: wide on any lattice of at least one step per rate).
+REACH_MARGIN_RATES = 2
+REACH_MARGIN_NODES = 2
+
+
+def reach_nodes(setup: Any, lattice: Lattice, episodes: Episodes) -> np.ndarray:
+    """(T, 4): per step t, the nodes [e0, e1) x [h0, h1) of ``lattice`` within (t + 1) rates
+    of some episode's start, widened by :data:`REACH_MARGIN_RATES` rates and
+    :data:`REACH_MARGIN_NODES` nodes each side: every node a search reads at step t
+    (the mechanism is within (t + 1) rates of its start after step t's action)."""
+    steps = episodes.slope.shape[1]
+    reach = np.arange(1, steps + 1) + REACH_MARGIN_RATES
+    out = np.empty((steps, 4), dtype=np.intp)
+    for j, (nodes, rate) in enumerate(((lattice.eccentricity, setup.eccentricity_rate),
+                                       (lattice.hook_height, setup.hook_height_rate))):
+        lo = episodes.start[:, j].min() - reach * rate * (1 + 1e-9)
+        hi = episodes.start[:, j].max() + reach * rate * (1 + 1e-9)
+        first = np.searchsorted(nodes, lo, side="left") - REACH_MARGIN_NODES
+        end = np.searchsorted(nodes, hi, side="right") + REACH_MARGIN_NODES
+        out[:, 2 * j] = np.clip(first, 0, len(nodes))
+        out[:, 2 * j + 1] = np.clip(end, 0, len(nodes))
     return out
 
 
@@ -498,17 +533,21 @@ def _reachable_corners(s: np.ndarray, clip, t: int):
 
 @dataclass
 class UpperResult:
-    """The upper search on a lattice's cells: each episode's value and, per step and cell,
-    what :func:`alive_cells` reads."""
+    """The upper search on a lattice's cells: each episode's value and, per step, over the
+    box of cells reachable by that step's action (outside it the values are −inf, as the
+    search would find them), what :func:`alive_cells` reads."""
 
     value: np.ndarray  # (n,)
-    # (n, T, cells_e, cells_H, budget): the most steps t.. can earn from the cell, per cost
-    # spent before t
-    to_go: np.ndarray
-    # (n, T, cells_e, cells_H, 2): the most step t itself can earn in the cell at no cost
-    # and at one cost step, where the episode goes on after it (−inf: no such point)
-    step: np.ndarray
+    # per step t: the box's cells ((e0, e1), (h0, h1)), [e0, e1) x [h0, h1)
+    boxes: list
+    # per step t, (n, e1 - e0, h1 - h0, budget): the most steps t.. can earn from the cell,
+    # per cost spent before t
+    to_go: list
+    # per step t, (n, e1 - e0, h1 - h0, 2): the most step t itself can earn in the cell at
+    # no cost and at one cost step, where the episode goes on after it (−inf: no such point)
+    step: list
     margin: np.ndarray  # (n, T): the step's margin (rounding, a snap's slack strip)
+    cells: tuple[int, int]  # the lattice's cells along e and H
 
 
 def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
@@ -722,17 +761,22 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
     k2 = 2 if edges else 1  # states per cell along each axis
     slack = lattice_slack(setup)
     clip = _reach_clips(setup, lattice, episodes.start)
-    # outside the cells reachable by each step's action nothing is searched: there the
-    # values stay −inf, as the search would find them
-    to_go = np.full((n, steps, ne - 1, nh - 1, nb), -np.inf)
-    step = np.full((n, steps, ne - 1, nh - 1, 2), -np.inf)
+    # outside the cells reachable by each step's action nothing is searched (the values
+    # are −inf there, as the search would find them): each step keeps its box
+    boxes: list = [None] * steps
+    to_go: list = [None] * steps
+    step: list = [None] * steps
     margin = np.empty((n, steps))
     window, after, q = None, None, None
     for t in range(steps - 1, -1, -1):
         (e0, e1), (h0, h1) = box = _reach_box(clip[0], t, ne - 1), _reach_box(clip[1], t, nh - 1)
-        s = _with_run_rewards(setup, surf[:, t, e0:e1 + 1, h0:h1 + 1],
-                              lattice.eccentricity[e0:e1 + 1], lattice.hook_height[h0:h1 + 1],
-                              episodes.slope[:, t], episodes.slip_ratio[:, t])
+        s = surf[:, t, e0:e1 + 1, h0:h1 + 1]
+        if np.isnan(s[..., 0]).any():
+            raise RuntimeError(f"step {t}: the upper search reads node values that were not "
+                               "computed (beyond surfaces(..., reachable=True)'s boxes)")
+        s = _with_run_rewards(setup, s, lattice.eccentricity[e0:e1 + 1],
+                              lattice.hook_height[h0:h1 + 1], episodes.slope[:, t],
+                              episodes.slip_ratio[:, t])
         corners, inside = _reachable_corners(s, _clips_from(clip, (e0, h0)), t)
         if edges:
             corners, inside = _on_edges(corners, inside)
@@ -745,11 +789,12 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
             a0, b0 = k2 * (e0 - after[0][0]), k2 * (h0 - after[1][0])
             cont = window[:, a0:a0 + k2 * (e1 - e0), b0:b0 + k2 * (h1 - h0)]
         q, here = _cell_step(setup, corners, inside, cont, mg, gain, runs)
+        boxes[t] = box
         if edges:
-            to_go[:, t, e0:e1, h0:h1] = q.reshape(n, e1 - e0, 2, h1 - h0, 2, nb).max(axis=(2, 4))
-            step[:, t, e0:e1, h0:h1] = here[:, ::2, ::2]
+            to_go[t] = q.reshape(n, e1 - e0, 2, h1 - h0, 2, nb).max(axis=(2, 4))
+            step[t] = here[:, ::2, ::2]
         else:
-            to_go[:, t, e0:e1, h0:h1], step[:, t, e0:e1, h0:h1] = q, here
+            to_go[t], step[t] = q, here
         margin[:, t] = mg[:, 0, 0]
         window = _next_window(q, lattice, box, None if coef is None else coef[:, t],
                               cell_dists, slack, edges)
@@ -762,7 +807,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         fw = _first_window(setup, lattice.eccentricity, lattice.hook_height, episodes.start[k],
                            None if coef is None else coef[k, 0])[e0:e1, h0:h1]
         value[k] = np.max((_doubled(fw, 0) if edges else fw) + first[k])
-    return UpperResult(value, to_go, step, margin)
+    return UpperResult(value, boxes, to_go, step, margin, (ne - 1, nh - 1))
 
 
 #: A cell counts as passable where the most a path through it can earn is at least the
@@ -782,28 +827,26 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
     # max's up and down prices swap
     back = None if coef is None else coef[..., [1, 0, 3, 2]]
     dists = (cell_distance(lattice.eccentricity), cell_distance(lattice.hook_height))
-    nb = result.to_go.shape[-1]
+    nb = result.to_go[0].shape[-1]
     # outside the cells reachable by each step's action ``result`` holds −inf: the pass
-    # covers the reachable ones only
-    clip = _reach_clips(setup, lattice, episodes.start)
-    n_cells = result.to_go.shape[2:4]
-    (e0, e1), (h0, h1) = box = [_reach_box(clip[j], 0, n_cells[j]) for j in (0, 1)]
+    # covers the reachable ones only (each step's box)
+    (e0, e1), (h0, h1) = result.boxes[0]
     before = np.full((n, e1 - e0, h1 - h0, nb), -np.inf)
     before[..., 0] = np.stack([_first_window(setup, lattice.eccentricity, lattice.hook_height,
                                              episodes.start[k],
                                              None if coef is None else coef[k, 0])
                                for k in range(n)])[:, e0:e1, h0:h1]
-    out = np.zeros(result.to_go.shape[:-1], dtype=bool)
+    out = np.zeros((n, steps) + tuple(result.cells), dtype=bool)
     bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
     for t in range(steps):
-        (e0, e1), (h0, h1) = box
-        out[:, t, e0:e1, h0:h1] = _layer_max(before + result.to_go[:, t, e0:e1, h0:h1]) >= bar
+        (e0, e1), (h0, h1) = result.boxes[t]
+        out[:, t, e0:e1, h0:h1] = _layer_max(before + result.to_go[t]) >= bar
         if t + 1 < steps:
-            here = result.step[:, t, e0:e1, h0:h1]
+            here = result.step[t]
             after = _plus_layers(here[..., 0], before)
             if nb > 1:  # a cost step moves the budget spent up by one
                 _cost_step(after, here[..., 1], before, forward=True)
-            (f0, f1), (g0, g1) = box = [_reach_box(clip[j], t + 1, n_cells[j]) for j in (0, 1)]
+            (f0, f1), (g0, g1) = result.boxes[t + 1]
             region = np.full((n, f1 - f0, g1 - g0, nb), -np.inf)
             region[:, e0 - f0:e1 - f0, h0 - g0:h1 - g0] = after
             before = priced_window_max(region, lattice.cell_reach,

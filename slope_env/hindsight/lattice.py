@@ -238,22 +238,29 @@ def reduce_table(grid: TableGrid, flat: np.ndarray, slope: np.ndarray, slip: np.
 NODE_BLOCK = 8
 
 
-def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = None
-                ) -> np.ndarray:
+def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = None,
+                boxes: np.ndarray | None = None) -> np.ndarray:
     """The reduced tables (``reduce_table``) at every lattice node:
     ``(K, n_e, n_H, channels)`` (written into ``out`` if given): linear along H, then
     along e, :data:`NODE_BLOCK` steps at a time (temporaries of a block's size, memory
-    read in order: the fancy index's result is made contiguous first)."""
+    read in order: the fancy index's result is made contiguous first). ``boxes`` (K, 4)
+    (e0, e1, h0, h1), nondecreasing boxes of nodes per step: only the nodes of each block's
+    last box are computed (the others are left as ``out`` holds them)."""
     i, f = lattice.table_index[1], lattice.table_fraction[1][:, None]
     along_h = np.ascontiguousarray(reduced[:, :, i] * (1.0 - f) + reduced[:, :, i + 1] * f)
     cells = lattice.table_index[0]
     w = lattice.table_fraction[0][None, :, None, None]
     if out is None:
         out = np.empty((reduced.shape[0], len(cells)) + along_h.shape[2:])
-    for k in range(0, reduced.shape[0], NODE_BLOCK):
-        part, o = along_h[k:k + NODE_BLOCK], out[k:k + NODE_BLOCK]
-        np.multiply(part[:, cells], 1.0 - w, out=o)
-        o += w * part[:, cells + 1]
+    steps = reduced.shape[0]
+    for k in range(0, steps, NODE_BLOCK):
+        e0, e1, h0, h1 = ((0, len(cells), 0, along_h.shape[2]) if boxes is None
+                          else boxes[min(k + NODE_BLOCK, steps) - 1])
+        part = along_h[k:k + NODE_BLOCK, :, h0:h1]
+        o = out[k:k + NODE_BLOCK, e0:e1, h0:h1]
+        c, we = cells[e0:e1], w[:, e0:e1]
+        np.multiply(part[:, c], 1.0 - we, out=o)
+        o += we * part[:, c + 1]
     return out
 
 

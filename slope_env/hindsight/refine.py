@@ -77,8 +77,10 @@ def _band_dp(setup: Any, lattice: Lattice, rules, slope: np.ndarray, slip: np.nd
     n = ke * kh
     r, term, ok, cost = rules(vals.reshape(-1, 4), np.repeat(slope, n), np.repeat(slip, n),
                               e.ravel(), h.ravel())
+    # (a point whose node values were not computed, NaN, lies beyond the mechanism's reach
+    # from the start: dp.surfaces(..., reachable=True))
     usable = (insides[0][:, :, None] & insides[1][:, None, :]
-              & ~term.reshape(e.shape) & ok.reshape(e.shape))
+              & ~term.reshape(e.shape) & ok.reshape(e.shape) & ~np.isnan(vals[..., 0]))
     r = np.where(usable, r.reshape(e.shape), -np.inf)
     spend = (cost.reshape(e.shape) > 0) if budget is not None else np.zeros(e.shape, bool)
 

@@ -11,7 +11,10 @@
 * the relaxation's first search on its pruning lattice (cells one rate wide in e) gives
   the upper values of a first search on the lower side's lattice, and the same lower
   values and actions (its second search covers the same fine cells; the kernels that skip
-  the feasibility channels and work a budget layer at a time run on both).
+  the feasibility channels and work a budget layer at a time run on both);
+* the node values computed within the mechanism's reach only
+  (``surfaces(..., reachable=True)``) are the full computation's wherever computed, cover
+  every node within reach at each step, and the upper search refuses to read beyond them.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from slope_env.hindsight.dp import (
     lower,
     refinement_rules,
     surfaces,
+    upper,
 )
 from slope_env.hindsight.moves import axis_window_max
 from slope_env.hindsight.refine import SCHEDULE, reach_windows, refine_path, window_max
@@ -147,3 +151,32 @@ def test_the_pruning_lattice_gives_the_same_bound():
         # from two different first lattices
         assert abs(a.upper - b.upper) <= 1e-12 * max(1.0, abs(a.upper))
         assert a.lower <= a.upper
+
+
+def test_the_reachable_node_values_are_the_full_ones_and_cover_the_reach():
+    env = make_episode_env("SlopeTractionAnticipation-v3")  # a slow mechanism
+    try:
+        setup = setup_of(env)
+        eps = episodes_of(setup, record_trajectories(env, [1_000_000, 1_000_005]))
+    finally:
+        env.close()
+    lattice = lattice_for(setup)
+    full = surfaces(setup, lattice, eps)
+    part = surfaces(setup, lattice, eps, reachable=True)
+    known = ~np.isnan(part)
+    assert np.array_equal(part[known], full[known])
+    assert known.mean() < 0.8  # it saves something on a slow mechanism
+    # every node within (t + 1) rates of a start is computed at step t
+    steps = eps.slope.shape[1]
+    t = np.arange(steps)[:, None, None]
+    for k in range(2):
+        de = np.abs(lattice.eccentricity - eps.start[k, 0])[None, :, None]
+        dh = np.abs(lattice.hook_height - eps.start[k, 1])[None, None, :]
+        within = ((de <= (t + 1) * setup.eccentricity_rate * (1 + 1e-9))
+                  & (dh <= (t + 1) * setup.hook_height_rate * (1 + 1e-9)))
+        assert known[k, ..., 0][within].all()
+    # a search that would read beyond them says so
+    spoiled = part.copy()
+    spoiled[:, 5, :, :] = np.nan
+    with pytest.raises(RuntimeError, match="not computed"):
+        upper(setup, lattice, eps, spoiled)
