@@ -251,13 +251,17 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     chunk = max(1, min(chunk, CHUNK_BYTES // per_episode))
     out: list[EpisodeBound] = []
     on_detents = getattr(setup, "mechanism_detents", None) is not None
+    # the node values of every chunk in one buffer (a fresh array of this size is faulted
+    # into memory page by page, which cost as much as computing it)
+    buffer = np.empty((min(chunk, len(trajectories)), steps) + lattice.shape + (4,))
     for start in range(0, len(trajectories), chunk):
         part = trajectories[start:start + chunk]
         eps = episodes_of(setup, part)
         # node values beyond the mechanism's reach are needed by the vertex bound's bands
         # only (and on detents, whose lattice is small, nothing is saved)
         use_vertex = vertex_bounds(setup, cells, eps)
-        surf = surfaces(setup, lattice, eps, reachable=not (use_vertex or on_detents))
+        surf = surfaces(setup, lattice, eps, reachable=not (use_vertex or on_detents),
+                        out=buffer[:len(part), :eps.slope.shape[1]])
         exact = np.zeros(len(part), dtype=bool)
         best_nodes = None  # the node search counting the better edge judgement (detents)
         if on_detents and budget is None:

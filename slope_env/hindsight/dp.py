@@ -93,19 +93,23 @@ def rules_at(setup: Any, values: np.ndarray, slope: np.ndarray, slip: np.ndarray
             np.broadcast_to(np.asarray(info["cost"], dtype=np.float64), (n,)))
 
 
-def surfaces(setup: Any, lattice: Lattice, episodes: Episodes, reachable: bool = False
-             ) -> np.ndarray:
-    """The rule channels at every node of every step: ``(n, T, n_e, n_H, 4)``;
-    ``reachable``: only at the nodes of :func:`reach_nodes`' boxes (the searches read no
-    others; the rest are NaN, so that a read beyond them cannot pass unseen: the upper
-    search refuses one), where the env places the mechanism exactly (no snap slack)."""
+def surfaces(setup: Any, lattice: Lattice, episodes: Episodes, reachable: bool = False,
+             out: np.ndarray | None = None) -> np.ndarray:
+    """The rule channels at every node of every step: ``(n, T, n_e, n_H, 4)`` (written into
+    ``out`` if given: a buffer reused from chunk to chunk is not faulted into memory
+    again); ``reachable``: only at the nodes of :func:`reach_nodes`' boxes (the searches
+    read no others; the rest are NaN, so that a read beyond them cannot pass unseen: the
+    upper search refuses one), where the env places the mechanism exactly (no snap
+    slack)."""
     n, steps = episodes.slope.shape
+    if out is None:
+        out = np.empty((n, steps) + lattice.shape + (4,))
+    elif out.shape != (n, steps) + lattice.shape + (4,):
+        raise ValueError(f"out has shape {out.shape}, not {(n, steps) + lattice.shape + (4,)}")
     boxes = None
     if reachable and lattice_slack(setup) == (0.0, 0.0):
         boxes = reach_nodes(setup, lattice, episodes)
-        out = np.full((n, steps) + lattice.shape + (4,), np.nan)
-    else:
-        out = np.empty((n, steps) + lattice.shape + (4,))
+        out.fill(np.nan)
     for k in range(n):
         reduced = reduce_table(setup.grid, episodes.flats[k], episodes.slope[k],
                                episodes.slip_ratio[k], rule_channels())
