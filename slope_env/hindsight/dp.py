@@ -108,8 +108,7 @@ def surfaces(setup: Any, lattice: Lattice, episodes: Episodes, reachable: bool =
         raise ValueError(f"out has shape {out.shape}, not {(n, steps) + lattice.shape + (4,)}")
     boxes = None
     if reachable and lattice_slack(setup) == (0.0, 0.0):
-        boxes = reach_nodes(setup, lattice, episodes)
-        out.fill(np.nan)
+        boxes = reach_nodes(setup, lattice, episodes)  # node_values sets the rest NaN
     for k in range(n):
         reduced = reduce_table(setup.grid, episodes.flats[k], episodes.slope[k],
                                episodes.slip_ratio[k], rule_channels())
@@ -554,22 +553,28 @@ class UpperResult:
     cells: tuple[int, int]  # the lattice's cells along e and H
 
 
+def running_rules(setup: Any, vals: np.ndarray, e: np.ndarray, h: np.ndarray,
+                  slope: np.ndarray, slip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each node's reward and cost (n, n_e, n_H) were the vehicle to run there
+    (:func:`judged_running`): ``vals`` (n, n_e, n_H, 4) the rule channels at the nodes
+    ``e`` x ``h``, ``slope`` and ``slip`` (n,) each episode's at the step."""
+    n, ne, nh = vals.shape[:3]
+    E, Hh = np.meshgrid(e, h, indexing="ij")
+    r, _, c = rules_at(setup, judged_running(vals.reshape(-1, 4)), np.repeat(slope, ne * nh),
+                       np.repeat(slip, ne * nh), np.tile(E.ravel(), n), np.tile(Hh.ravel(), n))
+    return r.reshape(n, ne, nh), c.reshape(n, ne, nh)
+
+
 def _with_run_rewards(setup: Any, s: np.ndarray, e: np.ndarray, h: np.ndarray,
                       slope: np.ndarray, slip: np.ndarray) -> np.ndarray:
     """``s`` (n, n_e, n_H, 4) node values at the nodes ``e`` x ``h``, with (without a
     front-load rule) each node's own reward and cost were the vehicle to run there
-    appended as channels 4 and 5: over a cell, T_D minus a penalty (an indicator or a
-    hinge of the distance outside the box) is largest at a corner."""
+    (:func:`running_rules`) appended as channels 4 and 5: over a cell, T_D minus a penalty
+    (an indicator or a hinge of the distance outside the box) is largest at a corner."""
     if setup.front_load_fraction is not None:
         return s
-    n, ne, nh = s.shape[:3]
-    run_nodes = judged_running(s.reshape(-1, 4))
-    E, Hh = np.meshgrid(e, h, indexing="ij")
-    r_nodes, _, c_nodes = rules_at(setup, run_nodes, np.repeat(slope, ne * nh),
-                                   np.repeat(slip, ne * nh), np.tile(E.ravel(), n),
-                                   np.tile(Hh.ravel(), n))
-    return np.concatenate([s, r_nodes.reshape(n, ne, nh, 1), c_nodes.reshape(n, ne, nh, 1)],
-                          axis=-1)
+    r_nodes, c_nodes = running_rules(setup, s, e, h, slope, slip)
+    return np.concatenate([s, r_nodes[..., None], c_nodes[..., None]], axis=-1)
 
 
 #: How far above the feasibility tolerances every node value must be for

@@ -245,7 +245,7 @@ def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = 
     along e, :data:`NODE_BLOCK` steps at a time (temporaries of a block's size, memory
     read in order: the fancy index's result is made contiguous first). ``boxes`` (K, 4)
     (e0, e1, h0, h1), nondecreasing boxes of nodes per step: only the nodes of each block's
-    last box are computed (the others are left as ``out`` holds them)."""
+    last box are computed, the others set to NaN."""
     i, f = lattice.table_index[1], lattice.table_fraction[1][:, None]
     along_h = np.ascontiguousarray(reduced[:, :, i] * (1.0 - f) + reduced[:, :, i + 1] * f)
     cells = lattice.table_index[0]
@@ -256,6 +256,12 @@ def node_values(lattice: Lattice, reduced: np.ndarray, out: np.ndarray | None = 
     for k in range(0, steps, NODE_BLOCK):
         e0, e1, h0, h1 = ((0, len(cells), 0, along_h.shape[2]) if boxes is None
                           else boxes[min(k + NODE_BLOCK, steps) - 1])
+        if boxes is not None:
+            block = out[k:k + NODE_BLOCK]
+            block[:, :e0] = np.nan
+            block[:, e1:] = np.nan
+            block[:, e0:e1, :h0] = np.nan
+            block[:, e0:e1, h1:] = np.nan
         part = along_h[k:k + NODE_BLOCK, :, h0:h1]
         o = out[k:k + NODE_BLOCK, e0:e1, h0:h1]
         c, we = cells[e0:e1], w[:, e0:e1]

@@ -43,9 +43,8 @@ from .dp import (
     ROUNDING_MARGIN,
     Episodes,
     budget_of,
-    judged_running,
     lattice_slack,
-    rules_at,
+    running_rules,
 )
 from .lattice import Lattice
 from .moves import move_coefficients, move_price, node_distance, priced_window_max
@@ -164,15 +163,11 @@ def running_value(setup: Any, vals: np.ndarray, slope: np.ndarray, slip: np.ndar
     to run there (no front-load rule); under the hinge, in a cell on one side of the line
     the reward itself (a, or a + k s: bilinear there), in a cell the line crosses a + λ s
     with the step's multiplier ``lam`` (n,) (so a node next to one is worth that)."""
-    n, ne, nh = vals.shape[:3]
     if hinged(setup):
         k = float(setup.front_load_penalty_slope)
         a, s, near = hinge_terms(setup, vals, slip)
         return np.where(near, a + lam[:, None, None] * s, a + k * np.minimum(s, 0.0))
-    E, H = np.meshgrid(e, h, indexing="ij")
-    r, _, _ = rules_at(setup, judged_running(vals.reshape(-1, 4)), np.repeat(slope, ne * nh),
-                       np.repeat(slip, ne * nh), np.tile(E.ravel(), n), np.tile(H.ravel(), n))
-    return r.reshape(n, ne, nh)
+    return running_rules(setup, vals, e, h, slope, slip)[0]
 
 
 def step_values(setup: Any, vals: np.ndarray, run: np.ndarray
