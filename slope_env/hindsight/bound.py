@@ -66,8 +66,8 @@ CONSTRAINED_PER_RATE = (4, 7)
 #: The relaxation's first search (cells) where no ``per_rate`` is given: it only prunes
 #: the second search, which gives the same value on any first lattice wherever that value
 #: is above the replayed return, so its cells are one rate wide in e (half the cells of
-#: :data:`DEFAULT_PER_RATE`'s: the same upper values at about 10 % less CPU on the
-#: constrained and estimation tasks, docs/bound.md). The vertex bound's nodes stay
+#: :data:`DEFAULT_PER_RATE`'s: the same upper values for less CPU, docs/bound.md, "A
+#: second round of kernels"). The vertex bound's nodes stay
 #: :data:`DEFAULT_PER_RATE`'s: there the lattice is the bound's precision.
 PRUNING_PER_RATE = (1, 7)
 #: The finest default lattice step on each axis (e [-], H [cm]): with slow actuators a

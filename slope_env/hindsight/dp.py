@@ -550,7 +550,6 @@ class UpperResult:
     # no cost and at one cost step, where the episode goes on after it (−inf: no such point)
     step: list
     margin: np.ndarray  # (n, T): the step's margin (rounding, a snap's slack strip)
-    cells: tuple[int, int]  # the lattice's cells along e and H
 
 
 def running_rules(setup: Any, vals: np.ndarray, e: np.ndarray, h: np.ndarray,
@@ -816,7 +815,7 @@ def upper(setup: Any, lattice: Lattice, episodes: Episodes, surf: np.ndarray,
         fw = _first_window(setup, lattice.eccentricity, lattice.hook_height, episodes.start[k],
                            None if coef is None else coef[k, 0])[e0:e1, h0:h1]
         value[k] = np.max((_doubled(fw, 0) if edges else fw) + first[k])
-    return UpperResult(value, boxes, to_go, step, margin, (ne - 1, nh - 1))
+    return UpperResult(value, boxes, to_go, step, margin)
 
 
 #: A cell counts as passable where the most a path through it can earn is at least the
@@ -845,7 +844,8 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
                                              episodes.start[k],
                                              None if coef is None else coef[k, 0])
                                for k in range(n)])[:, e0:e1, h0:h1]
-    out = np.zeros((n, steps) + tuple(result.cells), dtype=bool)
+    ne, nh = lattice.shape
+    out = np.zeros((n, steps, ne - 1, nh - 1), dtype=bool)
     bar = (np.asarray(threshold, dtype=np.float64) - ALIVE_TOLERANCE)[:, None, None]
     for t in range(steps):
         (e0, e1), (h0, h1) = result.boxes[t]

@@ -92,8 +92,9 @@ def _axis_pass(q: np.ndarray, axis: int, reach: int, plus: np.ndarray, minus: np
 #: Up to this reach along the e axis (axis 1: its slices are whole contiguous planes), the
 #: window maximum is taken by 2 r shifted maxima in place; beyond it, and along H beyond
 #: :data:`SHIFT_REACH_H` (strided rows), by scipy's filter, whose cost does not grow with
-#: r. Measured on the searches' arrays (about 10^4–10^5 values): at r = 1 in e the shifts
-#: take a seventh of the filter's time, at r = 8 less than half.
+#: r. ``python benchmarks/bench_kernels.py`` measures both on the searches' arrays (about
+#: 10^4–10^5 values): the shifts are 6–9 times as fast at r = 1 in e, 2.5–4 times at r = 4
+#: to 8, and along H at r = 1 2.6 times; along H at r = 7 they were slower.
 SHIFT_REACH_E = 10
 SHIFT_REACH_H = 2
 
