@@ -44,7 +44,7 @@ from .dp import (
     upper_on_alive,
 )
 from .lattice import Lattice, detent_lattice, make_lattice, node_lattice, subdivide
-from .refine import FINE_SCHEDULE, SCHEDULE
+from .refine import FINE_SCHEDULE, NODE_PATH_SCHEDULE, SCHEDULE
 from .trajectory import (
     BoundError,
     Trajectory,
@@ -52,7 +52,15 @@ from .trajectory import (
     record_trajectories,
     refuse_while_a_worker_starts,
 )
-from .vertex import choose_multipliers, hinged, node_upper, vertex_bounds
+from .vertex import (
+    alive_node_search,
+    choose_multipliers,
+    hinged,
+    node_alive,
+    node_upper,
+    searches_alive,
+    vertex_bounds,
+)
 
 log = logging.getLogger("slope_env.hindsight")
 
@@ -281,7 +289,10 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
         if not on_detents and setup.front_load_fraction is not None and budget is not None:
             around = track_constraint(setup, lattice, eps, surf, low.path)
             moved.append(list(around))
-        if not on_detents and refines(setup):
+        # where the second search runs over nodes it gives a finer path, refined instead
+        node_second = (not use_vertex and fine is not None
+                       and searches_alive(setup, prune, fine, eps))
+        if not on_detents and refines(setup) and not node_second:
             moved.append(refined_paths(setup, lattice, eps, surf, around,
                                        FINE_SCHEDULE if fine_lower else SCHEDULE))
         best, best_paths = [], []
@@ -319,9 +330,12 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                        if hinged(setup) else None)
                 value = np.where(exact, value, node_upper(setup, cells, eps, surf_cells, lam))
             else:
-                value = np.where(exact, value, _relaxed_upper(
+                relaxed, fine_paths = _relaxed_upper(
                     setup, prune, fine, factors, eps, _on_subset(lattice, prune, surf),
-                    np.array([b[0] for b in best])))
+                    np.array([b[0] for b in best]))
+                value = np.where(exact, value, relaxed)
+                if fine_paths is not None:
+                    _better_of(env, part, best, fine_paths, budget, setup, lattice, eps, surf)
         for k, (traj, (ret, cost, actions)) in enumerate(zip(part, best, strict=True)):
             if ret > value[k]:
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} exceeds the "
@@ -331,21 +345,46 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
     return out
 
 
+def _better_of(env: Any, part: Sequence[Trajectory], best: list, paths: np.ndarray,
+               budget: int | None, setup: Any, lattice: Lattice, eps: Episodes,
+               surf: np.ndarray) -> None:
+    """In place, each episode's best replay (``best``: (return, cost, actions)) against
+    the replay of the second search's node path (``paths`` (n, T, 2)) refined on
+    ``lattice`` (:data:`.refine.NODE_PATH_SCHEDULE`; the refinement's bands hold the path
+    itself): the better within the cost limit counts."""
+    refined = refined_paths(setup, lattice, eps, surf, paths, NODE_PATH_SCHEDULE)
+    for k in np.flatnonzero(~np.isnan(paths).any(axis=(1, 2))):
+        try:
+            ret, cost, actions = replay(env, part[k].seed,
+                                        paths[k] if refined[k] is None else refined[k])
+        except BoundError:
+            continue
+        if ret > best[k][0] and (budget is None or cost <= budget + 1e-9):
+            best[k] = (ret, cost, actions)
+
+
 def _relaxed_upper(setup: Any, cells: Lattice, fine: Lattice | None,
                    factors: tuple[int, int], eps: Episodes, surf_cells: np.ndarray | None,
-                   returns: np.ndarray) -> np.ndarray:
+                   returns: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """The upper value by the relaxation over ``cells`` (``surf_cells``: their node values,
     None: computed here) and, with a ``fine`` lattice, its second search over the cells a
-    path earning more than the replayed ``returns`` can pass."""
+    path earning more than the replayed ``returns`` can pass; where the vertex theorem
+    holds on both (:func:`.vertex.searches_alive`) both searches are over nodes
+    (:func:`.vertex.node_alive`, :func:`.vertex.alive_node_search`), and the second value
+    is the second search's node path (n, T, 2) for the lower side (None otherwise)."""
     if surf_cells is None:
         surf_cells = surfaces(setup, cells, eps)
+    if fine is not None and searches_alive(setup, cells, fine, eps):
+        first, alive = node_alive(setup, cells, eps, surf_cells, returns)
+        second, paths = alive_node_search(setup, cells, fine, factors, eps, surf_cells, alive)
+        return np.minimum(first, np.maximum(returns, second)), paths
     up = upper(setup, cells, eps, surf_cells)
     value = up.value
     if fine is not None:
         alive = alive_cells(setup, cells, eps, up, returns)
         value = np.minimum(value, np.maximum(returns, upper_on_alive(
             setup, cells, fine, factors, eps, surf_cells, up, alive)))
-    return value
+    return value, None
 
 
 def _on_subset(lattice: Lattice, cells: Lattice, surf: np.ndarray) -> np.ndarray | None:

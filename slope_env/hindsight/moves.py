@@ -182,3 +182,21 @@ def move_price(coefficients: np.ndarray | None, d_eccentricity: Any, d_hook_heig
     return (ep * np.maximum(de, 0.0) + em * np.maximum(-de, 0.0)
             + hp * np.maximum(dh, 0.0) + hm * np.maximum(-dh, 0.0))
 
+
+
+def valid_window_max(x: np.ndarray, width: int, axis: int) -> np.ndarray:
+    """out[.., i, ..] = max of x[.., i:i + width, ..] along ``axis`` for every window that
+    lies wholly inside (size − width + 1 of them), by doubling: after j passes each value
+    is the maximum of 2^j consecutive ones, and two overlapping such spans make any width
+    (about log2(width) + 1 passes over the array, where shifting costs width − 1)."""
+    if width < 1 or width > x.shape[axis]:
+        raise ValueError(f"width {width} outside 1..{x.shape[axis]} (the axis's size)")
+    head = (slice(None),) * (axis % x.ndim)
+    span = 1
+    while 2 * span <= width:
+        x = np.maximum(x[head + (slice(None, -span),)], x[head + (slice(span, None),)])
+        span *= 2
+    rest = width - span
+    if rest:
+        x = np.maximum(x[head + (slice(None, -rest),)], x[head + (slice(rest, None),)])
+    return x

@@ -28,6 +28,10 @@ SCHEDULE = ((4, 16), (8, 16), (16, 8), (64, 8))
 #: several actions (docs/bound.md, "Tightening a set").
 FINE_SCHEDULE = ((2, 32), (4, 16), (8, 16), (16, 8), (64, 8))
 
+#: The rounds refining the second upper search's node path (``vertex.alive_node_search``,
+#: on a lattice finer than the lower side's): narrow ones only, to 1/64 of a step.
+NODE_PATH_SCHEDULE = ((16, 8), (64, 8))
+
 
 def values_at(lattice: Lattice, surf: np.ndarray, e: np.ndarray, h: np.ndarray
                ) -> np.ndarray:

@@ -32,22 +32,32 @@ end the search there.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize
 
 from .dp import (
+    ALIVE_TOLERANCE,
     FEASIBLE_TOLERANCE,
     LOAD_TOLERANCE,
     ROUNDING_MARGIN,
     Episodes,
+    best_multiplier,
     budget_of,
     lattice_slack,
     running_rules,
+    runs_everywhere,
 )
 from .lattice import Lattice
-from .moves import move_coefficients, move_price, node_distance, priced_window_max
+from .moves import (
+    move_coefficients,
+    move_price,
+    node_distance,
+    priced_window_max,
+    valid_window_max,
+)
 
 #: The smoothed search's temperatures [reward units], in turn (each from the last's
 #: multipliers), on the band around the lower path and on the band widened to cover the
@@ -504,3 +514,255 @@ def _minimise(band: _Band, lam: np.ndarray, k: float, temperatures: tuple[float,
                        options={"maxiter": iterations, "maxcor": 30})
         lam = np.clip(res.x.reshape(n, steps), 0.0, k)
     return lam
+
+
+# --- the second search over nodes ------------------------------------------------------
+
+
+def searches_alive(setup: Any, cells: Lattice, fine: Lattice, episodes: Episodes) -> bool:
+    """Whether the relaxation's second search runs over the nodes of ``fine`` (the first
+    search's ``cells`` split, :func:`alive_node_search`): where both actuators are slow
+    against the first lattice (one step per rate on each axis, so that a chain of its cells
+    may move twice the rate on both, and the cells' second search 9/8 of it: the
+    anticipation tasks v1–v3, whose relaxation was over the gap target), and where the
+    theorem holds on ``fine`` (:func:`applies`) under the front-load hinge, without a
+    mechanism drive (whose moves' prices it does not count) and with a step the vehicle
+    cannot run not ending the episode. Elsewhere the cells' second search meets the target
+    at less CPU (docs/bound.md, "The second search over nodes")."""
+    return (tuple(cells.node_reach) == (1, 1) and applies(setup, cells, episodes)
+            and applies(setup, fine, episodes)
+            and hinged(setup) and getattr(setup, "mechanism_drive", None) is None
+            and not setup.terminate_on_infeasible)
+
+
+def cell_bounded_nodes(setup: Any, planes: np.ndarray, live: np.ndarray, runs: bool
+                       ) -> np.ndarray:
+    """A step's node values for the vertex theorem with a bilinear bound G^C of its own in
+    every cell C (``planes`` (>= 2, n_e, n_H) the rule channels at the nodes, T_D and W_f
+    first, ``live`` (n_e − 1, n_H − 1) the cells a path may pass; ``runs``: the vehicle
+    runs at every point, :func:`.dp.runs_everywhere`, else all four channels): the most
+    G^C of the node's live cells, −inf at a node of none. In a cell on one side of the
+    front-load line G^C is the reward of a running point itself (a, or a + k s: bilinear
+    there); in a cell the line crosses, a + λ_C s with the cell's
+    own λ_C in [0, k] that makes its largest corner least (:func:`.dp.best_multiplier`); a
+    cell that may hold a point where the vehicle cannot run (earning ``infeasible_reward``,
+    the episode going on) is raised by what that exceeds its smallest corner by, or is
+    worth it alone where nothing in it runs (as :func:`step_values`)."""
+    k = float(setup.front_load_penalty_slope)
+    w = float(setup.weight)
+    a = planes[0] / w
+    s = (planes[1] - setup.front_load_threshold) / w
+    run = a + k * np.minimum(s, 0.0)
+    cuts = ((slice(None, -1), slice(None, -1)), (slice(1, None), slice(None, -1)),
+            (slice(None, -1), slice(1, None)), (slice(1, None), slice(1, None)))
+    # the cells the line crosses (corners of both signs), over two rows then two columns
+    neg, pos = s < 0.0, s > 0.0
+    neg, pos = neg[:-1] | neg[1:], pos[:-1] | pos[1:]
+    crossed = live & (neg[:, :-1] | neg[:, 1:]) & (pos[:, :-1] | pos[:, 1:])
+    where = np.nonzero(crossed)
+    corners = None
+    if where[0].size:
+        a_x = np.stack([a[c][where] for c in cuts], axis=1)
+        s_x = np.stack([s[c][where] for c in cuts], axis=1)
+        lam = np.clip(best_multiplier(a_x, s_x), 0.0, k)  # ±inf (no crossing) to an end
+        corners = a_x + lam[:, None] * s_x  # (crossed cells, 4)
+    if runs:
+        # a node of a live cell the line does not cross is worth its own running reward;
+        # a crossed cell's corners, its own bound
+        out = np.where(_touches(live & ~crossed), run, -np.inf)
+        if corners is not None:
+            for q, (de, dh) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+                np.maximum.at(out, (where[0] + de, where[1] + dh), corners[:, q])
+        return out
+    g = [run[c] for c in cuts]
+    if corners is not None:
+        g = [x.copy() for x in g]
+        for q in range(4):
+            g[q][where] = corners[:, q]
+    ft, lt = FEASIBLE_TOLERANCE, LOAD_TOLERANCE
+    mx, mn = np.maximum.reduce, np.minimum.reduce
+    fe, wf, wr = ([x[c] for c in cuts] for x in (planes[3], planes[1], planes[2]))
+    may_run = live & (mx(fe) > 0.5 - ft) & (mx(wf) > -lt) & (mx(wr) > -lt)
+    may_stop = (mn(fe) <= 0.5 + ft) | (mn(wf) <= lt) | (mn(wr) <= lt)
+    ir = float(setup.infeasible_reward)
+    lift = np.where(may_stop, np.maximum(0.0, ir - np.minimum.reduce(g)), 0.0)
+    g = [np.where(may_run, x + lift, np.where(live, ir, -np.inf)) for x in g]
+    out = np.full(run.shape, -np.inf)
+    for c, x in zip(cuts, g, strict=True):
+        np.maximum(out[c], x, out=out[c])
+    return out
+
+
+def _touches(cells: np.ndarray) -> np.ndarray:
+    """Nodes (n_e, n_H) that are a corner of a cell of ``cells`` (n_e − 1, n_H − 1)."""
+    rows = np.zeros((cells.shape[0] + 1, cells.shape[1]), dtype=bool)
+    rows[:-1] |= cells
+    rows[1:] |= cells
+    out = np.zeros((rows.shape[0], rows.shape[1] + 1), dtype=bool)
+    out[:, :-1] |= rows
+    out[:, 1:] |= rows
+    return out
+
+
+def node_alive(setup: Any, cells: Lattice, episodes: Episodes, surf: np.ndarray,
+               threshold: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The first search of :func:`alive_node_search`, by the vertex theorem on the nodes of
+    ``cells`` themselves (each node worth the most G^C of its cells within the reach,
+    :func:`cell_bounded_nodes`): its value (n,), an upper value, and the cells a path
+    earning more than ``threshold`` (n,) can pass (n, T, cells_e, cells_H). A node is alive
+    at step t where the most a node path can earn before it (a forward pass) and from it
+    on (the backward search) sum to at least the threshold; a cell where one of its corners
+    is. The theorem moves any controller's path to a node path through corners of the
+    cells it passed, earning at least as much: where that is more than the threshold, each
+    of its nodes is alive, so each of the cells is."""
+    n, steps = episodes.slope.shape
+    ne, nh = lattice_shape = cells.shape
+    reach = cells.node_reach
+    value = np.full(n, -np.inf)
+    alive = np.zeros((n, steps, ne - 1, nh - 1), dtype=bool)
+    every = np.ones((ne - 1, nh - 1), dtype=bool)
+    for k in range(n):
+        first = _first_window(cells, episodes.start[k], reach)
+        boxes = [[(max(0, lo - t * r), min(size, hi + t * r))
+                  for (lo, hi), r, size in zip(first, reach, lattice_shape, strict=True)]
+                 for t in range(steps)]
+        own, back = [None] * steps, [None] * steps
+        q, after = None, None
+        for t in range(steps - 1, -1, -1):
+            (e0, e1), (h0, h1) = box = boxes[t]
+            vals = surf[k, t, e0:e1, h0:h1]
+            if np.isnan(vals).any():
+                raise RuntimeError(f"episode {k}, step {t}: a node value within the reach was "
+                                   "not computed (beyond dp.reach_nodes' boxes)")
+            runs = runs_everywhere(vals)
+            x = cell_bounded_nodes(setup, np.moveaxis(vals[..., :2] if runs else vals, -1, 0),
+                                   every[e0:e1 - 1, h0:h1 - 1], runs)
+            x += ROUNDING_MARGIN
+            own[t] = x.copy()
+            if q is not None:
+                x += _window_into(q, after, box, reach)
+            q, after, back[t] = x, box, x
+        (e0, e1), (h0, h1) = boxes[0]
+        # before the first action: the nodes one rate from the start
+        ahead = np.full((e1 - e0, h1 - h0), -np.inf)
+        (a0, a1), (b0, b1) = first
+        ahead[a0 - e0:a1 - e0, b0 - h0:b1 - h0] = 0.0
+        value[k] = np.max(ahead + back[0])
+        bar = threshold[k] - ALIVE_TOLERANCE
+        for t in range(steps):
+            (e0, e1), (h0, h1) = boxes[t]
+            nodes = ahead + back[t] >= bar
+            alive[k, t, e0:e1 - 1, h0:h1 - 1] = (nodes[:-1, :-1] | nodes[1:, :-1]
+                                                 | nodes[:-1, 1:] | nodes[1:, 1:])
+            if t + 1 < steps:
+                ahead = _window_into(ahead + own[t], boxes[t], boxes[t + 1], reach)
+    return value, alive
+
+
+def alive_node_search(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int, int],
+                      episodes: Episodes, surf: np.ndarray, alive: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The relaxation's second search by the vertex theorem, on the nodes of ``fine``
+    (``cells`` subdivided by ``factors``, where :func:`searches_alive` holds) inside the
+    ``alive`` cells of ``cells`` (:func:`.dp.alive_cells`: a path earning more than the
+    replayed return passes only those): each node worth the most G^C of its live fine
+    cells (:func:`cell_bounded_nodes`), moves of at most the rate (whole nodes), so the
+    value (n,) bounds every path that passes only alive cells (−inf where none can): the
+    theorem's node path keeps each point in its own (live) cell. No cell chain drifts, so
+    no speed is added to the mechanism's. ``surf``: node values on ``cells`` (interpolated
+    to the fine nodes, bilinear in each cell).
+
+    The second value (n, T, 2) is the search's best node path, (e, H) per step (NaN where
+    there is none): it rides the front-load line (its nodes next to it are worth the line's
+    best), so refined off the lattice it is a lower path (``bound`` replays it)."""
+    n, steps = episodes.slope.shape
+    me, mh = factors
+    reach = fine.node_reach
+    value = np.full(n, -np.inf)
+    paths = np.full((n, steps, 2), np.nan)
+    for k in range(n):
+        q, after, kept = None, None, []
+        for t in range(steps - 1, -1, -1):
+            live = alive[k, t]
+            rows, cols = np.flatnonzero(live.any(axis=1)), np.flatnonzero(live.any(axis=0))
+            if rows.size == 0:
+                break
+            i0, i1, l0, l1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            box = ((i0 * me, i1 * me + 1), (l0 * mh, l1 * mh + 1))  # fine nodes [a, b)
+            vals = surf[k, t, i0:i1 + 1, l0:l1 + 1]
+            if np.isnan(vals).any():
+                raise RuntimeError(f"episode {k}, step {t}: a node value of an alive cell was "
+                                   "not computed (beyond dp.reach_nodes' boxes)")
+            runs = runs_everywhere(vals)
+            if runs:  # T_D and W_f are all that is read
+                vals = vals[..., :2]
+            fine_live = np.repeat(np.repeat(live[i0:i1, l0:l1], me, axis=0), mh, axis=1)
+            x = cell_bounded_nodes(setup, _fine_planes(vals, factors), fine_live, runs)
+            x += ROUNDING_MARGIN
+            if q is not None:
+                x += _window_into(q, after, box, reach)
+            q, after = x, box
+            kept.append((box, x))
+        else:
+            i = int(np.flatnonzero(fine.eccentricity == episodes.start[k, 0])[0])
+            j = int(np.flatnonzero(fine.hook_height == episodes.start[k, 1])[0])
+            for t, (b, q_t) in enumerate(kept[::-1]):
+                block, (a0, b0) = _near(q_t, b, (i, j), reach)
+                x_, y_ = np.unravel_index(int(np.argmax(block)), block.shape)
+                if t == 0:
+                    value[k] = block[x_, y_]
+                i, j = a0 + x_, b0 + y_
+                paths[k, t] = fine.eccentricity[i], fine.hook_height[j]
+            if not np.isfinite(value[k]):
+                paths[k] = np.nan
+    return value, paths
+
+
+def _fine_planes(vals: np.ndarray, factors: tuple[int, int]) -> np.ndarray:
+    """Node values ``vals`` (n_e, n_H, K) of a box of cells interpolated to the nodes of
+    its cells split ``factors`` times (bilinear in each cell, as
+    :func:`.lattice.subdivide_values`), channels first: (K, n_e', n_H')."""
+    return (_split_weights(vals.shape[0], factors[0]) @ np.moveaxis(vals, -1, 0)
+            @ _split_weights(vals.shape[1], factors[1]).T)
+
+
+@functools.lru_cache(maxsize=256)
+def _split_weights(nodes: int, factor: int) -> np.ndarray:
+    """(nodes − 1) factor + 1 rows of weights on ``nodes`` nodes: linear interpolation to
+    the nodes of every interval split ``factor`` times."""
+    w = np.zeros(((nodes - 1) * factor + 1, nodes))
+    part = np.arange(factor) / factor
+    for c in range(nodes - 1):
+        w[c * factor:(c + 1) * factor, c] = 1.0 - part
+        w[c * factor:(c + 1) * factor, c + 1] = part
+    w[-1, -1] = 1.0
+    w.flags.writeable = False
+    return w
+
+
+def _near(q: np.ndarray, box: tuple, node: tuple[int, int], reach: tuple[int, int]
+          ) -> tuple[np.ndarray, tuple[int, int]]:
+    """The values of ``q`` (over the nodes of ``box``) within one rate of ``node`` (node
+    indices) and the first index of that block (a single −inf where there are none)."""
+    (e0, e1), (h0, h1) = box
+    a0, a1 = max(e0, node[0] - reach[0]), min(e1, node[0] + reach[0] + 1)
+    b0, b1 = max(h0, node[1] - reach[1]), min(h1, node[1] + reach[1] + 1)
+    if a0 >= a1 or b0 >= b1:
+        return np.full((1, 1), -np.inf), (e0, h0)
+    return q[a0 - e0:a1 - e0, b0 - h0:b1 - h0], (a0, b0)
+
+
+def _window_into(q: np.ndarray, box: tuple, to: tuple, reach: tuple[int, int]) -> np.ndarray:
+    """The best of ``q`` (over the nodes of ``box``, −inf beyond it) within one rate of
+    each node of the box ``to``: the next step's best from each node of this one (the
+    windows of a region one rate wider than ``to`` on each side, wholly inside it)."""
+    (e0, e1), (h0, h1) = to
+    r0, r1 = e0 - reach[0], e1 + reach[0]
+    s0, s1 = h0 - reach[1], h1 + reach[1]
+    region = np.full((r1 - r0, s1 - s0), -np.inf)
+    (f0, f1), (g0, g1) = box
+    a0, a1, b0, b1 = max(r0, f0), min(r1, f1), max(s0, g0), min(s1, g1)
+    if a0 < a1 and b0 < b1:
+        region[a0 - r0:a1 - r0, b0 - s0:b1 - s0] = q[a0 - f0:a1 - f0, b0 - g0:b1 - g0]
+    return valid_window_max(valid_window_max(region, 2 * reach[1] + 1, 1), 2 * reach[0] + 1, 0)
+

@@ -43,7 +43,7 @@ from slope_env.hindsight.dp import (
     surfaces,
     upper,
 )
-from slope_env.hindsight.moves import axis_window_max
+from slope_env.hindsight.moves import axis_window_max, valid_window_max
 from slope_env.hindsight.refine import SCHEDULE, reach_windows, refine_path, window_max
 from slope_env.hindsight.trajectory import make_episode_env, record_trajectories
 
@@ -131,6 +131,24 @@ def test_the_axis_window_max_is_scipys_filter(seed, reach, axis, shape):
     q[rng.random(shape) < 0.3] = -np.inf
     want = maximum_filter1d(q, 2 * reach + 1, axis=axis, mode="constant", cval=-np.inf)
     assert np.array_equal(axis_window_max(q, reach, axis), want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), axis=st.sampled_from([0, 1, -1]),
+       shape=st.tuples(st.integers(1, 3), st.integers(1, 40), st.integers(1, 40)),
+       data=st.data())
+def test_the_valid_window_max_is_the_brute_force_maximum(seed, axis, shape, data):
+    rng = np.random.default_rng(seed)
+    q = rng.integers(-3, 3, shape).astype(float)  # ties on purpose
+    q[rng.random(shape) < 0.3] = -np.inf
+    size = shape[axis]
+    width = data.draw(st.integers(1, size))
+    got = valid_window_max(q, width, axis)
+    moved = np.moveaxis(q, axis, 0)
+    want = np.stack([moved[i:i + width].max(axis=0) for i in range(size - width + 1)])
+    assert np.array_equal(np.moveaxis(got, axis, 0), want)
+    with pytest.raises(ValueError, match="width"):
+        valid_window_max(q, size + 1, axis)
 
 
 def test_the_pruning_lattice_gives_the_same_bound():

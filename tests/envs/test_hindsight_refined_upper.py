@@ -154,11 +154,12 @@ def test_a_set_over_the_gap_target_has_its_widest_episodes_searched_finer(monkey
 
 def test_the_tightening_searches_a_slow_actuators_lower_side_on_finer_nodes():
     """With e at 1/600 per action (anticipation v3) the first pass has one node per e
-    rate; the tightening's node search has four, and its refinement a band 16 steps wide.
-    On an episode that rides the front-load line (seed 1 000 005, first 160 steps) its
-    lower value closes over half the first pass's gap (measured: 0.07896 → 0.08004 against
-    an upper value of 0.08044), stays under both upper values, and is the env's own return
-    of its actions."""
+    rate; the tightening's node search has four, and its second search 16 steps per rate.
+    On an episode that rides the front-load line (seed 1 000 005, first 160 steps) both
+    passes bound it (each lower value under both upper values), the tightening's gap is
+    under half the first pass's (measured: 2.07e-4 → 0.88e-4, where before the second
+    search over nodes the first pass left 1.81e-3), and its lower value is the env's own
+    return of its actions."""
     from slope_env.hindsight import bound
 
     seed = 1_000_005
@@ -170,8 +171,8 @@ def test_the_tightening_searches_a_slow_actuators_lower_side_on_finer_nodes():
     (first,) = bound_trajectories(env, trajectories)
     (fine,) = bound_trajectories(env, trajectories, fine_lower=True,
                                  upper_steps=bound.FINE_UPPER_STEPS_PER_RATE)
-    assert fine.lower > first.lower + 0.5 * first.gap
-    assert fine.lower <= min(first.upper, fine.upper)
+    assert fine.gap < 0.5 * first.gap
+    assert max(first.lower, fine.lower) <= min(first.upper, fine.upper)
     env.reset(seed=seed)
     total = cost = 0.0
     for a in fine.actions:
