@@ -28,6 +28,12 @@ bound"). A point where the vehicle may not run earns ``infeasible_reward``: a ce
 may hold one adds it (bilinear: the cell's function raised by what ``infeasible_reward``
 exceeds its smallest corner by), or, where the episode then ends, a node next to it may
 end the search there.
+
+The theorem asks for a bilinear G per *cell*, not per step: a cell the line crosses may
+take its own multiplier, the one that makes its largest corner least
+(:func:`cell_bounded_nodes`), with no search for it. On the slow-actuator tasks the
+relaxation's two searches run so (:func:`node_alive` prunes, :func:`alive_node_search`
+bounds on a finer lattice; docs/bound.md, "The second search over nodes").
 """
 
 from __future__ import annotations
@@ -543,11 +549,11 @@ def cell_bounded_nodes(setup: Any, planes: np.ndarray, live: np.ndarray, runs: b
     runs at every point, :func:`.dp.runs_everywhere`, else all four channels): the most
     G^C of the node's live cells, −inf at a node of none. In a cell on one side of the
     front-load line G^C is the reward of a running point itself (a, or a + k s: bilinear
-    there); in a cell the line crosses, a + λ_C s with the cell's
-    own λ_C in [0, k] that makes its largest corner least (:func:`.dp.best_multiplier`); a
-    cell that may hold a point where the vehicle cannot run (earning ``infeasible_reward``,
-    the episode going on) is raised by what that exceeds its smallest corner by, or is
-    worth it alone where nothing in it runs (as :func:`step_values`)."""
+    there); in a cell the line crosses, a + λ_C s with the cell's own λ_C in [0, k], the
+    one that makes its largest corner least (:func:`.dp.best_multiplier`); a cell that may
+    hold a point where the vehicle cannot run (earning ``infeasible_reward``, the episode
+    going on) is raised by what that exceeds its smallest corner by, or is worth it alone
+    where nothing in it runs (as :func:`step_values`)."""
     k = float(setup.front_load_penalty_slope)
     w = float(setup.weight)
     a = planes[0] / w
@@ -664,8 +670,9 @@ def alive_node_search(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[
                       ) -> tuple[np.ndarray, np.ndarray]:
     """The relaxation's second search by the vertex theorem, on the nodes of ``fine``
     (``cells`` subdivided by ``factors``, where :func:`searches_alive` holds) inside the
-    ``alive`` cells of ``cells`` (:func:`.dp.alive_cells`: a path earning more than the
-    replayed return passes only those): each node worth the most G^C of its live fine
+    ``alive`` cells of ``cells`` (:func:`node_alive`, or the cells' relaxation's
+    :func:`.dp.alive_cells`: a path earning more than the replayed return passes only
+    those): each node worth the most G^C of its live fine
     cells (:func:`cell_bounded_nodes`), moves of at most the rate (whole nodes), so the
     value (n,) bounds every path that passes only alive cells (−inf where none can): the
     theorem's node path keeps each point in its own (live) cell. No cell chain drifts, so
