@@ -303,14 +303,10 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
                 raise BoundError(f"seed {traj.seed}: the replayed return {ret!r} differs from "
                                  f"the search's {low.value[k]!r}")
             for paths in moved:
-                if paths[k] is None:
-                    continue
-                try:
-                    ret2, cost2, actions2 = replay(env, traj.seed, paths[k])
-                except BoundError:  # the moved path ended differently: keep the node path
-                    continue
-                if ret2 > ret and (budget is None or cost2 <= budget + 1e-9):
-                    ret, cost, actions, best_path = ret2, cost2, actions2, paths[k]
+                better = (None if paths[k] is None
+                          else _better_replay(env, traj.seed, paths[k], ret, budget))
+                if better is not None:
+                    (ret, cost, actions), best_path = better, paths[k]
             if budget is not None and cost > budget + 1e-9:
                 raise BoundError(f"seed {traj.seed}: the lower path's replay costs {cost}, "
                                  f"over the episode limit {budget}")
@@ -332,7 +328,7 @@ def bound_trajectories(env: Any, trajectories: Sequence[Trajectory],
             else:
                 relaxed, fine_paths = _relaxed_upper(
                     setup, prune, fine, factors, eps, _on_subset(lattice, prune, surf),
-                    np.array([b[0] for b in best]))
+                    np.array([b[0] for b in best]), node_second)
                 value = np.where(exact, value, relaxed)
                 if fine_paths is not None:
                     _better_of(env, part, best, fine_paths, budget, setup, lattice, eps, surf)
@@ -354,27 +350,37 @@ def _better_of(env: Any, part: Sequence[Trajectory], best: list, paths: np.ndarr
     itself): the better within the cost limit counts."""
     refined = refined_paths(setup, lattice, eps, surf, paths, NODE_PATH_SCHEDULE)
     for k in np.flatnonzero(~np.isnan(paths).any(axis=(1, 2))):
-        try:
-            ret, cost, actions = replay(env, part[k].seed,
-                                        paths[k] if refined[k] is None else refined[k])
-        except BoundError:
-            continue
-        if ret > best[k][0] and (budget is None or cost <= budget + 1e-9):
-            best[k] = (ret, cost, actions)
+        better = _better_replay(env, part[k].seed,
+                                paths[k] if refined[k] is None else refined[k], best[k][0],
+                                budget)
+        if better is not None:
+            best[k] = better
+
+
+def _better_replay(env: Any, seed: int, path: np.ndarray, than: float, budget: int | None
+                   ) -> tuple[float, float, np.ndarray] | None:
+    """:func:`replay` of ``path`` where it returns more than ``than`` within the cost limit;
+    None otherwise, or where the env's episode ends differently from the path's."""
+    try:
+        out = replay(env, seed, path)
+    except BoundError:
+        return None
+    return out if out[0] > than and (budget is None or out[1] <= budget + 1e-9) else None
 
 
 def _relaxed_upper(setup: Any, cells: Lattice, fine: Lattice | None,
                    factors: tuple[int, int], eps: Episodes, surf_cells: np.ndarray | None,
-                   returns: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+                   returns: np.ndarray, nodes: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray | None]:
     """The upper value by the relaxation over ``cells`` (``surf_cells``: their node values,
     None: computed here) and, with a ``fine`` lattice, its second search over the cells a
-    path earning more than the replayed ``returns`` can pass; where the vertex theorem
-    holds on both (:func:`.vertex.searches_alive`) both searches are over nodes
+    path earning more than the replayed ``returns`` can pass; with ``nodes`` (where
+    :func:`.vertex.searches_alive` holds on both lattices) both searches are over nodes
     (:func:`.vertex.node_alive`, :func:`.vertex.alive_node_search`), and the second value
     is the second search's node path (n, T, 2) for the lower side (None otherwise)."""
     if surf_cells is None:
         surf_cells = surfaces(setup, cells, eps)
-    if fine is not None and searches_alive(setup, cells, fine, eps):
+    if nodes and fine is not None:
         first, alive = node_alive(setup, cells, eps, surf_cells, returns)
         second, paths = alive_node_search(setup, cells, fine, factors, eps, surf_cells, alive)
         return np.minimum(first, np.maximum(returns, second)), paths

@@ -863,6 +863,15 @@ def alive_cells(setup: Any, lattice: Lattice, episodes: Episodes, result: UpperR
     return out
 
 
+def alive_box(live: np.ndarray) -> tuple[int, int, int, int] | None:
+    """The smallest box of cells [i0, i1) x [l0, l1) holding every cell of ``live``
+    (cells_e, cells_H), None where none is: the box a second search covers at a step."""
+    rows, cols = np.flatnonzero(live.any(axis=1)), np.flatnonzero(live.any(axis=0))
+    if rows.size == 0:
+        return None
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
 def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int, int],
                    episodes: Episodes, surf: np.ndarray, result: UpperResult,
                    alive: np.ndarray, edges: bool | None = None) -> np.ndarray:
@@ -888,10 +897,10 @@ def upper_on_alive(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[int
         q_next, box_next = None, None
         for t in range(steps - 1, -1, -1):
             live = alive[k, t]
-            rows, cols = np.flatnonzero(live.any(axis=1)), np.flatnonzero(live.any(axis=0))
-            if rows.size == 0:
+            around = alive_box(live)
+            if around is None:
                 break
-            i0, i1, l0, l1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            i0, i1, l0, l1 = around
             box = (i0 * me, i1 * me, l0 * mh, l1 * mh)  # fine cells [a0, a1) x [b0, b1)
             s = surf[k:k + 1, t, i0:i1 + 1, l0:l1 + 1]
             # where the vehicle runs at every node of the box (so at every fine point), a

@@ -50,6 +50,7 @@ from .dp import (
     LOAD_TOLERANCE,
     ROUNDING_MARGIN,
     Episodes,
+    alive_box,
     best_multiplier,
     budget_of,
     lattice_slack,
@@ -691,10 +692,10 @@ def alive_node_search(setup: Any, cells: Lattice, fine: Lattice, factors: tuple[
         q, after, kept = None, None, []
         for t in range(steps - 1, -1, -1):
             live = alive[k, t]
-            rows, cols = np.flatnonzero(live.any(axis=1)), np.flatnonzero(live.any(axis=0))
-            if rows.size == 0:
+            around = alive_box(live)
+            if around is None:
                 break
-            i0, i1, l0, l1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            i0, i1, l0, l1 = around
             box = ((i0 * me, i1 * me + 1), (l0 * mh, l1 * mh + 1))  # fine nodes [a, b)
             vals = surf[k, t, i0:i1 + 1, l0:l1 + 1]
             if np.isnan(vals).any():
